@@ -1,0 +1,39 @@
+# reward-sweeper: `make demo` runs a small real sweep, `make test` runs the tests.
+PYTHON ?= python3
+VENV ?= .venv
+TORCH_SPEC ?= torch==2.13.0
+PIP_TORCH_ARGS ?=
+BIN := $(VENV)/bin
+
+.PHONY: venv test test-fast demo bench lint clean
+
+$(BIN)/python:
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install -q --upgrade pip
+
+# the CPU build of torch first, so that stable-baselines3 does not pull a CUDA build
+$(VENV)/.installed: pyproject.toml | $(BIN)/python
+	$(BIN)/pip install -q $(PIP_TORCH_ARGS) "$(TORCH_SPEC)"
+	$(BIN)/pip install -q -e ".[test]"
+	touch $@
+
+venv: $(VENV)/.installed
+
+test: venv
+	$(BIN)/python -m pytest -q
+
+test-fast: venv
+	$(BIN)/python -m pytest -q -m "not slow"
+
+demo: venv
+	$(BIN)/sweeper submit studies/pointing_quick.yaml --storage sqlite:///demo.db
+	$(BIN)/sweeper results pointing_quick --by-config --storage sqlite:///demo.db
+
+bench: venv
+	$(BIN)/python benchmarks/env_throughput.py
+
+lint: venv
+	$(BIN)/ruff check envs sweeper tests benchmarks
+
+clean:
+	rm -rf $(VENV) demo.db runs

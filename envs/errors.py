@@ -1,0 +1,24 @@
+"""Typed errors raised for bad environment configurations."""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Iterable
+
+
+class EnvConfigError(ValueError):
+    """A reward, model or task configuration that cannot be used; the message says how to fix it."""
+
+
+def nearest(value: object, valid: Iterable[str]) -> str:
+    """A ' (did you mean ...?)' hint for `value` among `valid`, or '' when nothing is close."""
+    match = difflib.get_close_matches(str(value), list(valid), n=1, cutoff=0.5)
+    return f" (did you mean {match[0]!r}?)" if match else ""
+
+
+def unknown_name(field: str, value: object, valid: Iterable[str]) -> EnvConfigError:
+    """The error for a name that is not one of `valid`."""
+    valid = sorted(valid)
+    return EnvConfigError(
+        f"{field}={value!r} is not known; valid: {', '.join(valid)}{nearest(value, valid)}"
+    )

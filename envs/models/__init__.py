@@ -1,0 +1,123 @@
+"""Arm models: the bundled compact arm, MoBL-26 from myo-sim, and user MJCF files.
+
+A model is an `MjSpec` plus what tasks need to place themselves around it: the end-effector
+site, the muscle actuators, the start pose (arm hanging down), the shoulder position and a
+reachable workspace box in front of the body.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from envs.errors import EnvConfigError, unknown_name
+
+HERE = Path(__file__).parent
+
+
+@dataclass
+class ArmModel:
+    """A muscle-driven arm ready for tasks to add their objects to `spec`."""
+
+    name: str
+    spec: mujoco.MjSpec
+    end_effector: str
+    shoulder: np.ndarray
+    workspace_low: np.ndarray  # world coordinates of the reachable box in front of the body
+    workspace_high: np.ndarray
+    start_qpos: np.ndarray | None = None
+    work_joints: tuple[str, ...] = field(default_factory=tuple)  # shoulder/elbow joints for EJK
+    side: str = "right"
+
+    @property
+    def workspace_center(self) -> np.ndarray:
+        return (self.workspace_low + self.workspace_high) / 2
+
+
+def _arm() -> ArmModel:
+    spec = mujoco.MjSpec.from_file(str(HERE / "arm.xml"))
+    shoulder = np.array([0.0, -0.02, 1.4])
+    return ArmModel(
+        name="arm",
+        spec=spec,
+        end_effector="fingertip",
+        shoulder=shoulder,
+        workspace_low=shoulder + np.array([0.35, -0.35, -0.25]),
+        workspace_high=shoulder + np.array([0.55, 0.15, 0.2]),
+        start_qpos=np.zeros(3),
+        work_joints=("shoulder_flex", "shoulder_abd", "elbow_flex"),
+    )
+
+
+def _mobl26() -> ArmModel:
+    from envs.models.mobl import build_mobl26
+
+    return build_mobl26()
+
+
+BUILTIN: dict[str, Callable[[], ArmModel]] = {"arm": _arm, "mobl26": _mobl26}
+
+
+def user_model(xml: str | Path, end_effector: str, **extra: Any) -> ArmModel:
+    """A user's MJCF model; fails clearly when the file, the site or muscles are missing."""
+    path = Path(xml)
+    if not path.is_file():
+        raise EnvConfigError(f"model xml {str(path)!r} does not exist; give a path to an MJCF file")
+    try:
+        spec = mujoco.MjSpec.from_file(str(path))
+        compiled = spec.compile()
+    except Exception as exc:  # mujoco raises ValueError with the XML error
+        raise EnvConfigError(f"model xml {str(path)!r} does not compile: {exc}") from exc
+    sites = [compiled.site(i).name for i in range(compiled.nsite)]
+    if end_effector not in sites:
+        raise unknown_name(f"end_effector site in {path}", end_effector, sites or ["<no sites>"])
+    muscles = muscle_actuators(compiled)
+    if len(muscles) == 0:
+        raise EnvConfigError(
+            f"model xml {str(path)!r} has no muscle actuators; tasks drive muscles "
+            "(add <muscle> actuators or <general dyntype='muscle'>)"
+        )
+    data = mujoco.MjData(compiled)
+    mujoco.mj_forward(compiled, data)
+    tip = data.site(end_effector).xpos.copy()
+    reach = float(extra.get("reach", 0.6))
+    shoulder = np.asarray(extra.get("shoulder", tip + np.array([0.0, 0.0, reach])), dtype=float)
+    return ArmModel(
+        name=path.stem,
+        spec=spec,
+        end_effector=end_effector,
+        shoulder=shoulder,
+        workspace_low=shoulder + np.array([0.5, -0.5, -0.35]) * reach,
+        workspace_high=shoulder + np.array([0.75, 0.2, 0.3]) * reach,
+        work_joints=tuple(
+            compiled.joint(i).name
+            for i in range(compiled.njnt)
+            if compiled.jnt_type[i] == mujoco.mjtJoint.mjJNT_HINGE
+        ),
+    )
+
+
+def muscle_actuators(model: mujoco.MjModel) -> np.ndarray:
+    """Indices of the actuators with muscle dynamics."""
+    return np.flatnonzero(model.actuator_dyntype == mujoco.mjtDyn.mjDYN_MUSCLE)
+
+
+def load_model(model: str | dict | ArmModel) -> ArmModel:
+    """A built-in name ('arm', 'mobl26'), a `{xml: ..., end_effector: ...}` mapping, or a model."""
+    if isinstance(model, ArmModel):
+        return model
+    if isinstance(model, dict):
+        missing = {"xml", "end_effector"} - set(model)
+        if missing:
+            raise EnvConfigError(
+                f"a user model needs keys xml and end_effector; missing: {', '.join(sorted(missing))}"
+            )
+        return user_model(**model)
+    if model not in BUILTIN:
+        raise unknown_name("model", model, BUILTIN)
+    return BUILTIN[model]()

@@ -1,0 +1,17 @@
+"""The HCI tasks of the paper, each a `TaskSim` (batched core) and an `HCIEnv` (gymnasium)."""
+
+from envs.tasks.base import HCIEnv, TaskSim
+from envs.tasks.choice_reaction import ChoiceReactionEnv, ChoiceReactionSim
+from envs.tasks.pointing import PointingEnv, PointingSim
+from envs.tasks.tracking import TrackingEnv, TrackingSim
+
+TASKS: dict[str, type[HCIEnv]] = {
+    "pointing": PointingEnv,
+    "tracking": TrackingEnv,
+    "choice_reaction": ChoiceReactionEnv,
+}
+
+__all__ = [
+    "TASKS", "HCIEnv", "TaskSim", "PointingEnv", "PointingSim", "TrackingEnv", "TrackingSim",
+    "ChoiceReactionEnv", "ChoiceReactionSim",
+]

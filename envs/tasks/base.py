@@ -1,0 +1,367 @@
+"""The shared core of every task: n simulations of one task stepped together on `mujoco.batch`.
+
+`TaskSim` owns the control loop (20 Hz, muscle excitations as actions), the proprioceptive
+observation, reward composition (eq. 1 of the paper), trial bookkeeping and the episode metrics
+and diagnostics. A task subclass adds its objects to the scene and implements `reset_task`,
+`task_observation` and `update` over arrays of all simulations. The single gymnasium env
+(`HCIEnv`) is a `TaskSim` with n = 1 and the batched VecEnv (`envs.vector`) one with n > 1, so
+both run exactly the same code.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import gymnasium as gym
+import mujoco
+import mujoco.batch
+import numpy as np
+
+from envs.errors import EnvConfigError
+from envs.models import ArmModel, load_model, muscle_actuators
+from envs.rewards import TERM_NAMES, Effort, RewardConfig, compose, distance_term
+
+CONTROL_HZ = 20.0
+QVEL_SCALE = 0.1
+QACC_SCALE = 0.01
+VEL_STAGE = mujoco.mjtStage.mjSTAGE_VEL
+
+
+@dataclass
+class StepOutcome:
+    """What a task reports for every simulation after a control step (arrays of length n)."""
+
+    bonus: np.ndarray  # f_bonus: 1.0 in a goal state
+    distance: np.ndarray  # d for f_distance (m)
+    surface_distance: np.ndarray  # distance to the target surface, 0 inside (metric)
+    inside: np.ndarray  # bool: end effector inside the target
+
+
+class TaskSim:
+    """n simulations of one task. Subclasses set the class attributes and the four hooks."""
+
+    name: ClassVar[str] = ""
+    main_metric: ClassVar[str] = "success_rate"
+    episode_seconds: ClassVar[float] = 10.0  # hard limit of an episode
+    n_trials: ClassVar[int] = 0  # 0: the episode is one continuous trial (tracking)
+    trial_seconds: ClassVar[float] = 4.0
+    task_obs_dim: ClassVar[int] = 0
+    substep_sensors: ClassVar[bool] = False  # True: `update` receives per-substep sensordata
+
+    def __init__(
+        self,
+        n: int = 1,
+        model: str | dict | ArmModel = "arm",
+        reward: RewardConfig | dict | None = None,
+        seed: int | None = None,
+        nthread: int = 1,
+    ) -> None:
+        if reward is None:
+            reward = RewardConfig()
+        elif isinstance(reward, dict):
+            reward = RewardConfig.from_dict(reward)
+        self.reward_config = reward
+        self.n = n
+        self.arm = load_model(model)
+        spec = self.arm.spec
+        arm_joints = [j.name for j in spec.joints]
+        self._add_end_effector_geom(spec)
+        self.build_scene(spec)
+        try:
+            self.model = spec.compile()
+        except Exception as exc:
+            raise EnvConfigError(f"task {self.name!r} on model {self.arm.name!r}: {exc}") from exc
+        m = self.model
+        self.frame_skip = max(1, round(1.0 / (m.opt.timestep * CONTROL_HZ)))
+        self.dt = m.opt.timestep * self.frame_skip
+        self.muscles = muscle_actuators(m)
+        self.ee = m.site(self.arm.end_effector).id
+        joints = [m.joint(j) for j in arm_joints]
+        self.arm_qpos = np.array([j.qposadr[0] for j in joints], dtype=int)
+        self.arm_dofs = np.array([j.dofadr[0] for j in joints], dtype=int)
+        work = [m.joint(j).dofadr[0] for j in self.arm.work_joints] or list(self.arm_dofs)
+        self.batch = mujoco.batch.Batch(m, n, nthread=nthread, persistent=True)
+        b = self.batch
+        self.qpos, self.qvel, self.act = b.bind("qpos"), b.bind("qvel"), b.bind("act")
+        self.ctrl, self.qacc = b.bind("ctrl"), b.bind("qacc")
+        self.site_xpos, self.tau = b.bind("site_xpos"), b.bind("qfrc_actuator")
+        self.sensordata = b.bind("sensordata") if m.nsensordata else None
+        self.effort = Effort(reward.effort_model, n, m.nv, self.dt, np.array(work, dtype=int))
+        self.weights = reward.weights()
+        self.episode_steps = int(round(self.episode_seconds / self.dt))
+        self.trial_steps_max = int(round(self.trial_seconds / self.dt))
+        self.rngs = [np.random.default_rng(None if seed is None else seed + i) for i in range(n)]
+        nact = len(self.muscles)
+        self.obs_dim = 2 * len(self.arm_qpos) + 2 * len(self.arm_dofs) + m.na + 3 + self.task_obs_dim
+        self.observation_space = gym.spaces.Box(-np.inf, np.inf, (self.obs_dim,), np.float32)
+        self.action_space = gym.spaces.Box(0.0, 1.0, (nact,), np.float32)
+        self._init_bookkeeping()
+
+    # ----------------------------------------------------------------- task hooks
+    def build_scene(self, spec: mujoco.MjSpec) -> None:
+        """Add the task's bodies, sites and sensors to the model spec."""
+
+    def reset_task(self, i: int) -> None:
+        """Start a new episode's task state for simulation i (draw from self.rngs[i])."""
+
+    def new_trial(self, i: int) -> None:
+        """Start the next trial of simulation i (trial tasks)."""
+
+    def task_observation(self) -> np.ndarray:
+        """The task's own observation, (n, task_obs_dim)."""
+        return np.zeros((self.n, 0))
+
+    def update(self, tip: np.ndarray, sensors: np.ndarray | None) -> StepOutcome:
+        """Advance the task after a control step; call `self.end_trial` for finished trials."""
+        raise NotImplementedError
+
+    def task_diagnostics(self, i: int) -> dict[str, float]:
+        """Task-specific behaviour diagnostics of simulation i's finished episode."""
+        return {}
+
+    # ---------------------------------------------------------------- the control loop
+    def reset(self, ids: np.ndarray | list[int] | None = None) -> np.ndarray:
+        """Reset the given simulations (all by default); returns the observations of all."""
+        ids = np.arange(self.n) if ids is None else np.asarray(ids, dtype=int)
+        self.batch.reset(ids, stage=mujoco.mjtStage.mjSTAGE_NONE)
+        if self.arm.start_qpos is not None:
+            self.qpos[np.ix_(ids, self.arm_qpos)] = self.arm.start_qpos
+        self.batch.forward(ids)
+        self.effort.reset(ids, self.qacc, self.tau)
+        tip = self.site_xpos[:, self.ee]
+        for i in ids:
+            self._reset_bookkeeping(i, tip[i])
+            self.reset_task(i)
+            if self.n_trials:
+                self.new_trial(i)
+        return self.observation()
+
+    def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[dict]]:
+        """One control step of all simulations.
+
+        Returns (reward, terminated, truncated, infos); observations follow from
+        `observation()`. Finished simulations are not reset here.
+        """
+        u = np.clip(np.asarray(actions, dtype=float).reshape(self.n, -1), 0.0, 1.0)
+        self.ctrl[:, self.muscles] = u
+        sensors = None
+        if self.substep_sensors:
+            sensors = self.batch.rollout(self.frame_skip, record=("sensordata",))["sensordata"]
+            self.batch.forward(stage=VEL_STAGE)
+        else:
+            self.batch.step(nstep=self.frame_skip, stage=VEL_STAGE)
+        diverged = ~(np.isfinite(self.qvel).all(axis=1) & (np.abs(self.qvel) < 1e3).all(axis=1))
+        tip = self.site_xpos[:, self.ee].copy()
+        self.t += 1
+        self.trial_t += 1
+        out = self.update(tip, sensors)
+        effort = self.effort.step(u, self.qacc, self.qvel, self.tau)
+        cfg = self.reward_config
+        fdist = distance_term(out.distance, cfg.distance_kind)
+        reward, weighted, raw = compose(cfg, out.bonus, fdist, effort)
+        self._track_metrics(tip, out)
+        done = self.finished | diverged | (self.t >= self.episode_steps)
+        terminated = self.terminal & done
+        truncated = done & ~terminated
+        infos = self._infos(weighted, raw)
+        for i in np.flatnonzero(done):
+            infos[i]["episode_metrics"] = self.episode_metrics(i)
+            infos[i]["episode_diagnostics"] = self.episode_diagnostics(i)
+            if diverged[i]:
+                infos[i]["physics_error"] = (
+                    f"physics diverged in {self.name} at step {self.t[i]} (joint velocity not "
+                    "finite or above 1000 rad/s)"
+                )
+        return reward, terminated, truncated, infos
+
+    def observation(self) -> np.ndarray:
+        """Proprioception (joint angles, velocities, accelerations, muscle activations, end
+        effector position relative to the shoulder) followed by the task's observation."""
+        qpos = self.qpos[:, self.arm_qpos]
+        parts = [
+            np.sin(qpos),
+            np.cos(qpos),
+            self.qvel[:, self.arm_dofs] * QVEL_SCALE,
+            np.clip(self.qacc[:, self.arm_dofs] * QACC_SCALE, -10.0, 10.0),
+            self.act,
+            self.site_xpos[:, self.ee] - self.arm.shoulder,
+            self.task_observation(),
+        ]
+        return np.concatenate(parts, axis=1).astype(np.float32)
+
+    def _infos(self, weighted: np.ndarray, raw: np.ndarray) -> list[dict]:
+        w_rows, r_rows = weighted.tolist(), raw.tolist()
+        return [
+            {
+                "reward_terms": dict(zip(TERM_NAMES, w)),
+                "reward_raw": dict(zip(TERM_NAMES, r)),
+                "reward_weights": self.weights,
+            }
+            for w, r in zip(w_rows, r_rows)
+        ]
+
+    def _add_end_effector_geom(self, spec: mujoco.MjSpec) -> None:
+        """A small contact sphere at the end-effector site, so tasks can sense touches by it."""
+        site = spec.site(self.arm.end_effector)
+        if site is None:
+            raise EnvConfigError(f"model {self.arm.name!r} has no site {self.arm.end_effector!r}")
+        body = site.parent
+        body.add_geom(
+            name="ee_contact",
+            type=mujoco.mjtGeom.mjGEOM_SPHERE,
+            size=[0.012, 0, 0],
+            pos=site.pos,
+            mass=0.01,
+            contype=2,
+            conaffinity=0,
+            rgba=[0.9, 0.5, 0.4, 1],
+        )
+
+    # ------------------------------------------------------------- trials and metrics
+    def _init_bookkeeping(self) -> None:
+        n = self.n
+        self.t = np.zeros(n, dtype=int)
+        self.trial_t = np.zeros(n, dtype=int)
+        self.trial_index = np.zeros(n, dtype=int)
+        self.finished = np.zeros(n, dtype=bool)  # the task ended the episode
+        self.terminal = np.zeros(n, dtype=bool)  # ...in a true terminal state (not time-out)
+        self.surface_sum = np.zeros(n)
+        self.inside_steps = np.zeros(n)
+        self.path_length = np.zeros(n)
+        self.jerk_sq_sum = np.zeros(n)
+        self.prev_tip = np.zeros((n, 3))
+        self.prev_vel = np.zeros((n, 3))
+        self.prev_acc = np.zeros((n, 3))
+        self.trial_closest = np.full(n, np.inf)  # min surface distance / target radius
+        self.trial_reached = np.zeros(n, dtype=bool)
+        self.trials: list[list[dict]] = [[] for _ in range(n)]
+
+    def _reset_bookkeeping(self, i: int, tip: np.ndarray) -> None:
+        self.t[i] = self.trial_t[i] = self.trial_index[i] = 0
+        self.finished[i] = self.terminal[i] = False
+        self.surface_sum[i] = self.inside_steps[i] = 0.0
+        self.path_length[i] = self.jerk_sq_sum[i] = 0.0
+        self.prev_tip[i] = tip
+        self.prev_vel[i] = 0.0
+        self.prev_acc[i] = 0.0
+        self.trial_closest[i] = np.inf
+        self.trial_reached[i] = False
+        self.trials[i] = []
+
+    def _track_metrics(self, tip: np.ndarray, out: StepOutcome) -> None:
+        self.surface_sum += out.surface_distance
+        self.inside_steps += out.inside
+        vel = (tip - self.prev_tip) / self.dt
+        acc = (vel - self.prev_vel) / self.dt
+        jerk = (acc - self.prev_acc) / self.dt
+        # jerk needs three position differences: skip the first two steps of an episode
+        valid = self.t >= 3
+        self.jerk_sq_sum += np.where(valid, np.sum(jerk * jerk, axis=1), 0.0)
+        self.path_length += np.linalg.norm(tip - self.prev_tip, axis=1)
+        self.prev_tip[:] = tip
+        self.prev_vel[:] = vel
+        self.prev_acc[:] = acc
+
+    def note_approach(self, surface_over_radius: np.ndarray, inside: np.ndarray) -> None:
+        """Track the closest approach of the current trial (relative to the target's size)."""
+        np.minimum(self.trial_closest, surface_over_radius, out=self.trial_closest)
+        self.trial_reached |= inside
+
+    def end_trial(self, i: int, success: bool, **record: Any) -> None:
+        """Record simulation i's current trial, then start the next or finish the episode."""
+        seconds = self.trial_t[i] * self.dt if success else self.trial_seconds
+        self.trials[i].append(
+            {
+                "success": bool(success),
+                "completion_time": float(seconds),
+                "closest_approach": float(self.trial_closest[i]),
+                "reached": bool(self.trial_reached[i]),
+                **record,
+            }
+        )
+        self.trial_t[i] = 0
+        self.trial_closest[i] = np.inf
+        self.trial_reached[i] = False
+        self.trial_index[i] += 1
+        if self.trial_index[i] >= self.n_trials:
+            self.finished[i] = True
+        else:
+            self.new_trial(i)
+
+    def episode_metrics(self, i: int) -> dict[str, float]:
+        """The paper's metrics of simulation i's episode."""
+        steps = max(int(self.t[i]), 1)
+        metrics = {
+            "mean_distance": float(self.surface_sum[i] / steps),
+            "time_inside": float(self.inside_steps[i] / steps),
+        }
+        if self.n_trials:
+            trials = self.trials[i]
+            # trials cut off by the episode limit count as failures with the full timeout
+            missing = self.n_trials - len(trials)
+            successes = sum(t["success"] for t in trials)
+            times = [t["completion_time"] for t in trials] + [self.trial_seconds] * missing
+            metrics["success_rate"] = successes / self.n_trials
+            metrics["completion_time"] = float(np.mean(times))
+        return metrics
+
+    def episode_diagnostics(self, i: int) -> dict[str, Any]:
+        """What a person watching the episode would notice, as numbers for the tuner."""
+        steps = max(int(self.t[i]), 1)
+        seconds = steps * self.dt
+        jerk_steps = max(steps - 2, 1)
+        diagnostics: dict[str, Any] = {
+            "tremor": float(np.sqrt(self.jerk_sq_sum[i] / jerk_steps)),  # RMS jerk, m/s^3
+            "movement": float(self.path_length[i] / seconds),  # m/s of end-effector path
+        }
+        trials = self.trials[i]
+        if trials:
+            closest = [min(t["closest_approach"], 10.0) for t in trials]
+            diagnostics["closest_approach"] = float(np.mean(closest))
+            diagnostics["reached_rate"] = float(np.mean([t["reached"] for t in trials]))
+            diagnostics["reached_without_success"] = float(
+                np.mean([t["reached"] and not t["success"] for t in trials])
+            )
+            diagnostics["trials"] = trials
+        diagnostics.update(self.task_diagnostics(i))
+        return diagnostics
+
+
+class HCIEnv(gym.Env):
+    """A gymnasium env of one task: a `TaskSim` with a single simulation."""
+
+    metadata: ClassVar[dict] = {"render_modes": []}
+    task_class: ClassVar[type[TaskSim]]
+
+    def __init__(
+        self,
+        model: str | dict | ArmModel = "arm",
+        reward: RewardConfig | dict | None = None,
+        **task_kwargs: Any,
+    ) -> None:
+        self._args = (model, reward, task_kwargs)
+        self.sim = self.task_class(1, model=model, reward=reward, **task_kwargs)
+        self.observation_space = self.sim.observation_space
+        self.action_space = self.sim.action_space
+        self.reward_config = self.sim.reward_config
+
+    def reset(
+        self, *, seed: int | None = None, options: dict | None = None
+    ) -> tuple[np.ndarray, dict]:
+        super().reset(seed=seed)
+        if seed is not None:
+            self.sim.rngs[0] = np.random.default_rng(seed)
+        return self.sim.reset()[0], {}
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
+        reward, terminated, truncated, infos = self.sim.step(action)
+        obs = self.sim.observation()[0]
+        return obs, float(reward[0]), bool(terminated[0]), bool(truncated[0]), infos[0]
+
+    def __getstate__(self) -> dict:
+        return {"args": self._args}
+
+    def __setstate__(self, state: dict) -> None:
+        model, reward, kwargs = state["args"]
+        self.__init__(model, reward, **kwargs)

@@ -1,0 +1,70 @@
+"""Mid-air pointing: keep the fingertip inside a target sphere for 0.5 s; 10 trials of 4 s."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from envs.tasks.base import HCIEnv, StepOutcome, TaskSim
+
+
+class PointingSim(TaskSim):
+    """Targets of radius U[0.05, 0.15] m anywhere in the model's workspace in front."""
+
+    name = "pointing"
+    main_metric = "success_rate"
+    n_trials = 10
+    trial_seconds = 4.0
+    episode_seconds = 40.0
+    task_obs_dim = 6
+
+    def __init__(
+        self,
+        n: int = 1,
+        *,
+        dwell_seconds: float = 0.5,
+        radius_range: tuple[float, float] = (0.05, 0.15),
+        **kwargs: Any,
+    ) -> None:
+        self.dwell_seconds = dwell_seconds
+        self.radius_range = tuple(radius_range)
+        self.target = np.zeros((n, 3))
+        self.radius = np.full(n, 0.1)
+        self.dwell = np.zeros(n, dtype=int)
+        super().__init__(n, **kwargs)
+        self.dwell_steps = max(1, int(round(dwell_seconds / self.dt)))
+
+    def new_trial(self, i: int) -> None:
+        rng = self.rngs[i]
+        self.target[i] = rng.uniform(self.arm.workspace_low, self.arm.workspace_high)
+        self.radius[i] = rng.uniform(*self.radius_range)
+        self.dwell[i] = 0
+
+    def task_observation(self) -> np.ndarray:
+        tip = self.site_xpos[:, self.ee]
+        return np.concatenate(
+            [
+                self.target - tip,
+                self.radius[:, None],
+                (self.dwell / self.dwell_steps)[:, None],
+                (self.trial_t / self.trial_steps_max)[:, None],
+            ],
+            axis=1,
+        )
+
+    def update(self, tip: np.ndarray, sensors: np.ndarray | None) -> StepOutcome:
+        d = np.linalg.norm(tip - self.target, axis=1)
+        surface = np.maximum(d - self.radius, 0.0)
+        inside = d < self.radius
+        self.note_approach(surface / self.radius, inside)
+        self.dwell = np.where(inside, self.dwell + 1, 0)
+        success = self.dwell >= self.dwell_steps
+        timeout = self.trial_t >= self.trial_steps_max
+        for i in np.flatnonzero(success | timeout):
+            self.end_trial(i, bool(success[i]), radius=float(self.radius[i]))
+        return StepOutcome(success.astype(float), d, surface, inside)
+
+
+class PointingEnv(HCIEnv):
+    task_class = PointingSim

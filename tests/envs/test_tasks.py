@@ -1,0 +1,168 @@
+import pickle
+
+import numpy as np
+import pytest
+
+import envs
+from envs.errors import EnvConfigError
+from envs.rewards import DISTANCE_KINDS, EFFORT_MODELS, RewardConfig
+
+TASKS = ["pointing", "tracking", "choice_reaction"]
+
+
+def rollout(env, steps, seed=0, action_seed=0):
+    obs, _ = env.reset(seed=seed)
+    rng = np.random.default_rng(action_seed)
+    trace = [obs]
+    infos = []
+    for _ in range(steps):
+        obs, reward, terminated, truncated, info = env.step(rng.uniform(0, 0.4, env.action_space.shape))
+        trace.append(obs)
+        infos.append((reward, info))
+        if terminated or truncated:
+            break
+    return np.array(trace), infos
+
+
+@pytest.mark.parametrize("task", TASKS)
+@pytest.mark.parametrize("kind", DISTANCE_KINDS)
+@pytest.mark.parametrize("effort", EFFORT_MODELS)
+def test_reward_is_sum_of_terms_and_weights_are_applied(task, kind, effort):
+    cfg = RewardConfig(bonus_weight=5, distance_kind=kind, distance_weight=2,
+                       effort_model=effort, effort_weight=0.5)
+    env = envs.make(task, reward=cfg)
+    _, infos = rollout(env, 30)
+    for reward, info in infos:
+        assert reward == sum(info["reward_terms"].values())
+        assert info["reward_weights"] == {"bonus": 5.0, "distance": 2.0, "effort": 0.5}
+        assert info["reward_terms"]["distance"] == -2.0 * info["reward_raw"]["distance"]
+        assert info["reward_terms"]["effort"] == -0.5 * info["reward_raw"]["effort"]
+    if effort != "zero":
+        assert any(info["reward_raw"]["effort"] > 0 for _, info in infos)
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_same_seed_same_episode(task):
+    a, _ = rollout(envs.make(task), 60, seed=3)
+    b, _ = rollout(envs.make(task), 60, seed=3)
+    c, _ = rollout(envs.make(task), 60, seed=4)
+    np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(a, c)
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_episode_end_reports_metrics_and_diagnostics(task):
+    env = envs.make(task)
+    _, infos = rollout(env, 2000)
+    info = infos[-1][1]
+    metrics = info["episode_metrics"]
+    assert {"mean_distance", "time_inside"} <= set(metrics)
+    if task != "tracking":
+        assert metrics["success_rate"] == 0.0  # random excitations do not succeed
+        assert metrics["completion_time"] == pytest.approx(4.0)
+        assert len(info["episode_diagnostics"]["trials"]) == 10
+    assert info["episode_diagnostics"]["movement"] > 0.0
+    assert len(infos) == env.sim.episode_steps or task != "tracking"
+
+
+def test_pointing_dwell_success_gives_bonus_once_and_next_target():
+    env = envs.make("pointing", reward=RewardConfig(bonus_weight=8, distance_weight=0))
+    env.reset(seed=0)
+    sim = env.sim
+    tip = sim.site_xpos[0, sim.ee].copy()
+    sim.target[0] = tip  # put the target on the resting fingertip
+    sim.radius[0] = 0.15
+    bonuses = []
+    for _ in range(sim.dwell_steps):
+        _, reward, *_ = env.step(np.zeros(env.action_space.shape))
+        bonuses.append(reward)
+    assert bonuses[:-1] == [0.0] * (sim.dwell_steps - 1) and bonuses[-1] == 8.0
+    assert sim.trials[0][0]["success"] and sim.trials[0][0]["completion_time"] == pytest.approx(0.5)
+    assert not np.allclose(sim.target[0], tip)  # the next target was drawn
+
+
+def test_choice_reaction_press_by_force():
+    env = envs.make("choice_reaction")
+    env.reset(seed=0)
+    sim = env.sim
+    s = np.zeros((1, sim.frame_skip, 4, 5))
+    correct = sim.colour[0]
+    wrong = (correct + 1) % 4
+    s[0, :, wrong, 0] = 1
+    s[0, :, wrong, 3] = 30.0  # a firm press on the wrong button
+    out = sim.update(sim.site_xpos[:, sim.ee].copy(), s.reshape(1, sim.frame_skip, -1))
+    assert out.bonus[0] == 0.0 and sim.counts[0, 0] == 1
+    s[:] = 0
+    s[0, :, correct, 0] = 1
+    s[0, :, correct, 3] = 10.0  # a touch without enough force
+    assert sim.update(sim.site_xpos[:, sim.ee].copy(), s.reshape(1, sim.frame_skip, -1)).bonus[0] == 0
+    s[0, -1, correct, 3] = 30.0  # force inside the window
+    assert sim.update(sim.site_xpos[:, sim.ee].copy(), s.reshape(1, sim.frame_skip, -1)).bonus[0] == 1
+
+
+def test_choice_reaction_contact_sensor_sees_a_real_press():
+    """Put the fingertip against the correct button in the physics: the sensor reads force."""
+    env = envs.make("choice_reaction")
+    env.reset(seed=0)
+    sim = env.sim
+    goal = sim.button_face[sim.colour[0]] + np.array([0.004, 0.0, 0.0])  # just inside the face
+    best, best_q = np.inf, None
+    for q in np.stack(np.meshgrid(*[np.linspace(-0.5, 2.5, 31)] * 3), -1).reshape(-1, 3):
+        sim.qpos[0, sim.arm_qpos] = q
+        sim.batch.forward(stage=1)
+        d = np.linalg.norm(sim.site_xpos[0, sim.ee] - goal)
+        if d < best:
+            best, best_q = d, q
+    sim.qpos[0, sim.arm_qpos] = best_q
+    sim.qvel[0] = 0.0
+    sim.batch.forward()
+    _, _, _, _, info = env.step(np.zeros(env.action_space.shape))
+    assert sim.tip_force[0].max() > 0.0 or sim.counts[0, 2] > 0
+
+
+def test_pickle_roundtrip_gives_same_episode():
+    env = envs.make("pointing", reward=RewardConfig(bonus_weight=3))
+    clone = pickle.loads(pickle.dumps(env))
+    a, _ = rollout(env, 20, seed=1)
+    b, _ = rollout(clone, 20, seed=1)
+    np.testing.assert_array_equal(a, b)
+    assert clone.reward_config.bonus_weight == 3
+
+
+def test_gymnasium_registration():
+    import gymnasium as gym
+
+    env = gym.make("hci/Pointing-v0", reward=RewardConfig(bonus_weight=2))
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == env.observation_space.shape
+
+
+def test_bad_task_and_model_names():
+    with pytest.raises(EnvConfigError, match="did you mean 'pointing'"):
+        envs.make("pointng")
+    with pytest.raises(EnvConfigError, match="did you mean 'arm'"):
+        envs.make("pointing", model="arms")
+
+
+def test_user_model_errors(tmp_path):
+    with pytest.raises(EnvConfigError, match="does not exist"):
+        envs.make("pointing", model={"xml": str(tmp_path / "none.xml"), "end_effector": "tip"})
+    xml = tmp_path / "m.xml"
+    xml.write_text(
+        "<mujoco><worldbody><body><joint type='hinge'/><geom size='0.1'/><site name='tip'/>"
+        "</body></worldbody><actuator><motor joint='0' /></actuator></mujoco>".replace(
+            "joint='0'", "joint='j'").replace("type='hinge'", "name='j' type='hinge'")
+    )
+    with pytest.raises(EnvConfigError, match="did you mean 'tip'"):
+        envs.make("pointing", model={"xml": str(xml), "end_effector": "tipp"})
+    with pytest.raises(EnvConfigError, match="no muscle actuators"):
+        envs.make("pointing", model={"xml": str(xml), "end_effector": "tip"})
+
+
+def test_user_model_runs(tmp_path):
+    from importlib.resources import files
+
+    xml = files("envs") / "models" / "arm.xml"
+    env = envs.make("tracking", model={"xml": str(xml), "end_effector": "fingertip"})
+    _, infos = rollout(env, 10)
+    assert len(infos) == 10
