@@ -1,0 +1,12 @@
+"""reward-sweeper: sweep YAML -> Ray training jobs -> Optuna/SQL store."""
+
+from sweeper.driver import resume, submit
+from sweeper.errors import SpecError, StoreError, SweeperError
+from sweeper.expand import TrialConfig, expand
+from sweeper.results import by_config, trials
+from sweeper.spec import SweepSpec, load_spec, parse_spec
+from sweeper.store import load_study, open_storage
+
+__all__ = ["submit", "resume", "load_spec", "parse_spec", "expand", "SweepSpec", "TrialConfig",
+           "trials", "by_config", "load_study", "open_storage", "SweeperError", "SpecError",
+           "StoreError"]

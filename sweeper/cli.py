@@ -1,0 +1,181 @@
+"""The `sweeper` command line: validate, submit, resume, status, studies, results."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import sys
+from typing import Any
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from sweeper import driver, results
+from sweeper.errors import SweeperError
+from sweeper.expand import expand, summary
+from sweeper.spec import load_spec
+from sweeper.store import counts, load_study, open_storage, redact
+
+app = typer.Typer(add_completion=False, no_args_is_help=True,
+                  help="Reward-design sweeps for biomechanical user models.")
+console = Console()
+err = Console(stderr=True)
+DEFAULT_STORAGE = "sqlite:///sweeps.db"
+StorageOpt = typer.Option(DEFAULT_STORAGE, "--storage", help="Optuna RDB storage URL.")
+
+
+def _fail(exc: Exception) -> None:
+    err.print(f"[red]error:[/red] {redact(str(exc))}", highlight=False, soft_wrap=True)
+    raise typer.Exit(2)
+
+
+def _progress_printer() -> driver.Progress:
+    last: dict[str, Any] = {}
+
+    def show(p: dict[str, Any]) -> None:
+        if p == last:
+            return
+        last.clear()
+        last.update(p)
+        eta = f"{p['eta_s'] / 60:.1f} min" if p["eta_s"] is not None else "?"
+        console.print(f"done {p['done']}  running {p['running']}  failed {p['failed']}  "
+                      f"pruned {p['pruned']}  left {p['left']}  ETA {eta}", highlight=False)
+
+    return show
+
+
+@app.command()
+def validate(file: str) -> None:
+    """Check a sweep file and print its expansion (configs, seeds, trials, total steps)."""
+    try:
+        spec = load_spec(file)
+        info = summary(spec, expand(spec) if spec.search == "grid" else [])
+    except SweeperError as exc:
+        _fail(exc)
+    for k, v in info.items():
+        console.print(f"{k:12} {v}", highlight=False)
+
+
+@app.command()
+def submit(
+    file: str,
+    address: str = typer.Option(None, help="Ray cluster address HOST:PORT (default: local)."),
+    storage: str = typer.Option(None, help="Storage URL (default: the spec's storage)."),
+    max_parallel: int = typer.Option(None, help="Trials at once (default: CPUs / cpus per trial)."),
+    extend: bool = typer.Option(False, help="Add new grid points or seeds to an existing study."),
+) -> None:
+    """Run every trial of a sweep file and record it in the study."""
+    try:
+        spec = load_spec(file)
+        final = driver.submit(spec, storage, address, max_parallel, extend, _progress_printer())
+    except SweeperError as exc:
+        _fail(exc)
+    except KeyboardInterrupt:
+        err.print("interrupted: running trials were re-enqueued; `sweeper resume` continues")
+        raise typer.Exit(130) from None
+    console.print(f"study {spec.study}: {final['complete']} complete, {final['fail']} failed")
+
+
+@app.command()
+def resume(
+    study: str,
+    storage: str = StorageOpt,
+    address: str = typer.Option(None, help="Ray cluster address HOST:PORT."),
+    max_parallel: int = typer.Option(None),
+) -> None:
+    """Finish a stored study after a crash or Ctrl-C; finished trials never run again."""
+    try:
+        final = driver.resume(study, storage, address, max_parallel, _progress_printer())
+    except SweeperError as exc:
+        _fail(exc)
+    except KeyboardInterrupt:
+        raise typer.Exit(130) from None
+    console.print(f"study {study}: {final['complete']} complete, {final['fail']} failed")
+
+
+@app.command()
+def studies(storage: str = StorageOpt) -> None:
+    """List the studies in a storage."""
+    try:
+        summaries = open_storage(storage).get_all_studies()
+    except SweeperError as exc:
+        _fail(exc)
+    for s in summaries:
+        console.print(f"{s.study_name}  trials={s.n_trials}", highlight=False)
+
+
+@app.command()
+def status(study: str = typer.Argument(None), storage: str = StorageOpt) -> None:
+    """Progress of one study (or all): trials by state, best objective."""
+    try:
+        store = open_storage(storage)
+        names = [study] if study else [s.study_name for s in store.get_all_studies()]
+        for name in names:
+            s, spec = load_study(name, store)
+            c = {k: v for k, v in counts(s).items() if v}
+            best = max((t.value for t in s.get_trials(deepcopy=False) if t.value is not None),
+                       default=None)
+            console.print(f"{name} ({spec.task}, {spec.search}): "
+                          + ", ".join(f"{k} {v}" for k, v in c.items())
+                          + (f"; best {spec.objective_metric} {best:.3f}" if best is not None else ""),
+                          highlight=False)
+    except SweeperError as exc:
+        _fail(exc)
+
+
+@app.command(name="results")
+def results_cmd(
+    study: str,
+    storage: str = StorageOpt,
+    by_config: bool = typer.Option(False, "--by-config", help="Mean ± SEM over seeds."),
+    format: str = typer.Option("table", "--format", help="table, csv or json."),
+    where: str = typer.Option(None, "--where", help="Filter, e.g. \"success_rate > 0.5\"."),
+) -> None:
+    """Trials (or configs) of a study with their metrics."""
+    if format not in ("table", "csv", "json"):
+        _fail(SweeperError(f"--format {format!r}: use table, csv or json"))
+    try:
+        s, spec = load_study(study, open_storage(storage))
+        records = results.trials(s, where)
+    except SweeperError as exc:
+        _fail(exc)
+    if by_config:
+        rows = results.by_config(records)
+        if format == "json":
+            sys.stdout.write(json.dumps({"study": study, "configs": rows}) + "\n")
+            return
+        flat = [{**r["params"], "config_id": r["config_id"], "n_seeds": r["n_seeds"],
+                 **{k: f"{v['mean']:.3f} ± {v['sem']:.3f}" for k, v in r["metrics"].items()}}
+                for r in rows]
+    else:
+        if format == "json":
+            keep = ("number", "state", "config_id", "seed", "params", "metrics", "diagnostics")
+            out = [{k: r[k] for k in keep} for r in records]
+            sys.stdout.write(json.dumps({"study": study, "trials": out}) + "\n")
+            return
+        flat = [{"number": r["number"], "state": r["state"], "seed": r["seed"], **r["params"],
+                 **{k: round(v, 3) for k, v in r["metrics"].items()}} for r in records]
+    _print_rows(flat, format, f"{study}: {spec.task}")
+
+
+def _print_rows(rows: list[dict[str, Any]], format: str, title: str) -> None:
+    columns = list(dict.fromkeys(k for r in rows for k in r))
+    if format == "csv":
+        buf = io.StringIO()
+        writer = csv.DictWriter(buf, fieldnames=columns)
+        writer.writeheader()
+        writer.writerows(rows)
+        sys.stdout.write(buf.getvalue())
+        return
+    table = Table(title=title)
+    for c in columns:
+        table.add_column(c)
+    for r in rows:
+        table.add_row(*[str(r.get(c, "")) for c in columns])
+    Console(width=200).print(table)
+
+
+if __name__ == "__main__":
+    app()

@@ -1,0 +1,91 @@
+"""Expansion of a sweep's reward grid × seeds into trial configurations."""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+from dataclasses import dataclass, field
+from typing import Any
+
+from sweeper.spec import SweepSpec, axis_values
+
+REWARD_FIELDS = ("bonus_weight", "distance_kind", "distance_weight", "effort_model", "effort_weight")
+
+
+@dataclass(frozen=True)
+class TrialConfig:
+    """One training: a reward configuration and a seed, plus everything needed to run it."""
+
+    config_id: str
+    seed: int
+    reward: dict[str, Any]
+    spec: dict[str, Any] = field(repr=False, compare=False)
+
+    @property
+    def params(self) -> dict[str, Any]:
+        """The Optuna params of this trial: the reward fields and the seed."""
+        return {**self.reward, "seed": self.seed}
+
+    @property
+    def key(self) -> tuple[str, int]:
+        return (self.config_id, self.seed)
+
+
+def canonical_reward(reward: dict[str, Any]) -> dict[str, Any]:
+    """The same reward written one way: zero effort ignores its weight and vice versa, and a
+    zero distance weight ignores the kind. Weights become floats."""
+    r = {k: reward[k] for k in REWARD_FIELDS}
+    for w in ("bonus_weight", "distance_weight", "effort_weight"):
+        r[w] = float(r[w])
+    if r["effort_model"] == "zero" or r["effort_weight"] == 0.0:
+        r["effort_model"], r["effort_weight"] = "zero", 0.0
+    if r["distance_weight"] == 0.0:
+        r["distance_kind"] = "exponential"
+    return r
+
+
+def config_id(spec: SweepSpec, reward: dict[str, Any]) -> str:
+    """A stable hash of everything that defines a training except the seed."""
+    payload = {
+        "task": spec.task,
+        "model": spec.model,
+        "task_kwargs": spec.task_kwargs,
+        "reward": canonical_reward(reward),
+        "train": spec.train.model_dump(),
+        "evaluation": spec.evaluation.model_dump(),
+    }
+    digest = hashlib.sha256(json.dumps(payload, sort_keys=True, default=str).encode())
+    return digest.hexdigest()[:12]
+
+
+def trial_for(spec: SweepSpec, reward: dict[str, Any], seed: int) -> TrialConfig:
+    reward = canonical_reward(reward)
+    return TrialConfig(config_id(spec, reward), seed, reward, spec.model_dump(mode="json"))
+
+
+def expand(spec: SweepSpec) -> list[TrialConfig]:
+    """The grid × seeds, with combinations that are the same reward collapsed to one."""
+    axes = [axis_values(getattr(spec.reward, f)) for f in REWARD_FIELDS]
+    trials: dict[tuple[str, int], TrialConfig] = {}
+    for values in itertools.product(*axes):
+        reward = dict(zip(REWARD_FIELDS, values))
+        for seed in spec.seeds:
+            trial = trial_for(spec, reward, seed)
+            trials.setdefault(trial.key, trial)
+    return list(trials.values())
+
+
+def summary(spec: SweepSpec, trials: list[TrialConfig]) -> dict[str, Any]:
+    """Counts of an expansion, as `sweeper validate` prints them."""
+    configs = {t.config_id for t in trials}
+    return {
+        "study": spec.study,
+        "task": spec.task,
+        "search": spec.search,
+        "configs": len(configs),
+        "seeds": len(spec.seeds),
+        "trials": len(trials) if spec.search == "grid" else spec.budget,
+        "total_steps": (len(trials) if spec.search == "grid" else spec.budget or 0)
+        * spec.train.total_timesteps,
+    }

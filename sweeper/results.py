@@ -1,0 +1,77 @@
+"""Queries on a stored study: trials, per-config means ± SEM over seeds, filters."""
+
+from __future__ import annotations
+
+import ast
+import math
+from collections import defaultdict
+from typing import Any
+
+import optuna
+
+from sweeper.errors import SweeperError
+from sweeper.store import trial_record
+
+ALLOWED = (ast.Expression, ast.BoolOp, ast.And, ast.Or, ast.UnaryOp, ast.Not, ast.USub,
+           ast.Compare, ast.Eq, ast.NotEq, ast.Lt, ast.LtE, ast.Gt, ast.GtE, ast.In, ast.NotIn,
+           ast.Name, ast.Load, ast.Constant, ast.BinOp, ast.Add, ast.Sub, ast.Mult, ast.Div,
+           ast.List, ast.Tuple)
+
+
+def compile_where(expr: str) -> Any:
+    """A filter like "effort_model == 'dc' and success_rate > 0.5" (names: params, metrics,
+    diagnostics, seed, state); anything but comparisons and arithmetic is refused."""
+    try:
+        tree = ast.parse(expr, mode="eval")
+    except SyntaxError as exc:
+        raise SweeperError(f"--where {expr!r}: not an expression ({exc.msg})") from None
+    for node in ast.walk(tree):
+        if not isinstance(node, ALLOWED):
+            raise SweeperError(f"--where {expr!r}: {type(node).__name__} is not allowed")
+    return compile(tree, "<where>", "eval")
+
+
+def matches(code: Any, expr: str, record: dict[str, Any]) -> bool:
+    names = {**record.get("diagnostics", {}), **record.get("metrics", {}),
+             **record["params"], "seed": record.get("seed"), "state": record.get("state")}
+    try:
+        return bool(eval(code, {"__builtins__": {}}, names))  # noqa: S307 (checked AST)
+    except NameError as exc:
+        raise SweeperError(f"--where {expr!r}: {exc}; names: {', '.join(sorted(names))}") from None
+    except TypeError:
+        return False
+
+
+def trials(study: optuna.Study, where: str | None = None) -> list[dict[str, Any]]:
+    records = [trial_record(t) for t in study.get_trials(deepcopy=False)]
+    if where:
+        code = compile_where(where)
+        records = [r for r in records if matches(code, where, r)]
+    return records
+
+
+def mean_sem(values: list[float]) -> dict[str, float]:
+    n = len(values)
+    mean = sum(values) / n
+    if n < 2:
+        return {"mean": mean, "sem": 0.0}
+    var = sum((v - mean) ** 2 for v in values) / (n - 1)
+    return {"mean": mean, "sem": math.sqrt(var / n)}
+
+
+def by_config(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Completed trials grouped by config: mean ± SEM over seeds, as the paper's error bars."""
+    groups: dict[str, list[dict]] = defaultdict(list)
+    for r in records:
+        if r["state"] == "COMPLETE":
+            groups[r["config_id"]].append(r)
+    configs = []
+    for cid, rows in groups.items():
+        names = [k for k in rows[0]["metrics"] if all(k in r["metrics"] for r in rows)]
+        configs.append({
+            "config_id": cid,
+            "params": rows[0]["params"],
+            "n_seeds": len(rows),
+            "metrics": {k: mean_sem([r["metrics"][k] for r in rows]) for k in names},
+        })
+    return configs

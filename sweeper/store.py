@@ -1,0 +1,170 @@
+"""The study store: one Optuna study per sweep on RDB storage (SQLite file or PostgreSQL).
+
+The spec is saved with the study, so everything later (resume, status, results) needs only the
+study name and the storage URL.
+"""
+
+from __future__ import annotations
+
+import re
+from typing import Any
+
+import optuna
+from optuna.distributions import BaseDistribution, CategoricalDistribution, FloatDistribution
+from optuna.trial import FrozenTrial, TrialState
+
+from envs.rewards import DISTANCE_KINDS, EFFORT_MODELS
+from sweeper.errors import StoreError
+from sweeper.expand import REWARD_FIELDS, TrialConfig
+from sweeper.spec import Choice, LogUniform, SweepSpec, Uniform, parse_spec
+
+optuna.logging.set_verbosity(optuna.logging.WARNING)
+
+SQLITE_BUSY_TIMEOUT_S = 60
+WIDE = FloatDistribution(0.0, 1e9)
+
+
+def redact(url: str) -> str:
+    """The URL with any password replaced by ***."""
+    return re.sub(r"(://[^:/@]+:)[^@]*@", r"\1***@", url)
+
+
+def open_storage(url: str) -> optuna.storages.RDBStorage:
+    """RDB storage for a URL; SQLite gets a generous busy timeout."""
+    kwargs: dict[str, Any] = {}
+    if url.startswith("sqlite"):
+        kwargs = {"connect_args": {"timeout": SQLITE_BUSY_TIMEOUT_S}}
+    else:
+        kwargs = {"pool_pre_ping": True}
+    try:
+        return optuna.storages.RDBStorage(url, engine_kwargs=kwargs)
+    except Exception as exc:
+        raise StoreError(f"cannot open storage {redact(url)}: {redact(str(exc)).splitlines()[0]}") from None
+
+
+def sampler_for(spec: SweepSpec) -> optuna.samplers.BaseSampler:
+    if spec.search == "tpe":
+        return optuna.samplers.TPESampler(seed=0, n_startup_trials=min(5, spec.budget or 5))
+    return optuna.samplers.RandomSampler(seed=0)
+
+
+def pruner_for(spec: SweepSpec) -> optuna.pruners.BasePruner:
+    if spec.pruner == "median":
+        return optuna.pruners.MedianPruner(n_startup_trials=2)
+    if spec.pruner == "hyperband":
+        return optuna.pruners.HyperbandPruner(
+            min_resource=spec.train.eval_every, max_resource=spec.train.total_timesteps
+        )
+    return optuna.pruners.NopPruner()
+
+
+def study_exists(storage: optuna.storages.BaseStorage, name: str) -> bool:
+    return any(s.study_name == name for s in storage.get_all_studies())
+
+
+def create_study(spec: SweepSpec, storage: optuna.storages.BaseStorage) -> optuna.Study:
+    study = optuna.create_study(
+        study_name=spec.study, storage=storage, direction="maximize",
+        sampler=sampler_for(spec), pruner=pruner_for(spec),
+    )
+    save_spec(study, spec)
+    return study
+
+
+def save_spec(study: optuna.Study, spec: SweepSpec) -> None:
+    study.set_user_attr("spec", spec.model_dump(mode="json"))
+
+
+def load_study(name: str, storage: optuna.storages.BaseStorage) -> tuple[optuna.Study, SweepSpec]:
+    """A stored study with its spec, and the sampler and pruner the spec asks for."""
+    if not study_exists(storage, name):
+        names = [s.study_name for s in storage.get_all_studies()]
+        from envs.errors import nearest
+
+        raise StoreError(
+            f"no study {name!r} in this storage; studies: {', '.join(names) or 'none'}"
+            f"{nearest(name, names)}"
+        )
+    raw = optuna.load_study(study_name=name, storage=storage)
+    spec = parse_spec(raw.user_attrs["spec"], f"study {name}")
+    study = optuna.load_study(
+        study_name=name, storage=storage, sampler=sampler_for(spec), pruner=pruner_for(spec)
+    )
+    return study, spec
+
+
+def distributions(spec: SweepSpec) -> dict[str, BaseDistribution]:
+    """The distributions of a trial's params; the same for every trial of a study."""
+    if spec.search == "grid":
+        dists: dict[str, BaseDistribution] = {
+            "bonus_weight": WIDE, "distance_weight": WIDE, "effort_weight": WIDE,
+            "distance_kind": CategoricalDistribution(DISTANCE_KINDS),
+            "effort_model": CategoricalDistribution(EFFORT_MODELS),
+        }
+        dists["seed"] = optuna.distributions.IntDistribution(-(2**31), 2**31)
+        return dists
+    dists = {}
+    for field in REWARD_FIELDS:
+        axis = getattr(spec.reward, field)
+        if isinstance(axis, LogUniform):
+            dists[field] = FloatDistribution(*axis.loguniform, log=True)
+        elif isinstance(axis, Uniform):
+            dists[field] = FloatDistribution(*axis.uniform)
+        elif isinstance(axis, Choice):
+            dists[field] = CategoricalDistribution(axis.choice)
+        elif isinstance(axis, list):
+            dists[field] = CategoricalDistribution(axis)
+        else:
+            dists[field] = CategoricalDistribution([axis])
+    dists["seed"] = CategoricalDistribution(spec.seeds)
+    return dists
+
+
+def enqueue(study: optuna.Study, trials: list[TrialConfig], again: bool = False) -> int:
+    """Enqueue trials not yet in the study (skip-if-exists); returns how many were added."""
+    known = {key(t) for t in study.get_trials(deepcopy=False)}
+    added = 0
+    for trial in trials:
+        if trial.key in known and not again:
+            continue
+        study.enqueue_trial(
+            trial.params,
+            user_attrs={"config_id": trial.config_id, "seed": trial.seed},
+            skip_if_exists=not again,
+        )
+        added += 1
+    return added
+
+
+def key(trial: FrozenTrial) -> tuple[str, int] | None:
+    attrs = trial.user_attrs
+    if "config_id" in attrs:
+        return (attrs["config_id"], attrs["seed"])
+    return None
+
+
+def counts(study: optuna.Study) -> dict[str, int]:
+    """Trials by state, lower-case state names."""
+    result = {s.name.lower(): 0 for s in TrialState}
+    for t in study.get_trials(deepcopy=False):
+        result[t.state.name.lower()] += 1
+    return result
+
+
+def trial_record(trial: FrozenTrial) -> dict[str, Any]:
+    """A trial as `sweeper results --format json` prints it."""
+    attrs = trial.user_attrs
+    return {
+        "number": trial.number,
+        "state": trial.state.name,
+        "config_id": attrs.get("config_id"),
+        "seed": attrs.get("seed"),
+        "params": {k: v for k, v in trial.params.items() if k != "seed"},
+        "objective": trial.value,
+        "metrics": attrs.get("metrics", {}),
+        "diagnostics": attrs.get("diagnostics", {}),
+        "steps": attrs.get("steps"),
+        "wall_s": attrs.get("wall_s"),
+        "node": attrs.get("node"),
+        "fail_reason": attrs.get("fail_reason"),
+    }

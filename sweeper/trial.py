@@ -1,0 +1,249 @@
+"""One trial: build the env, train SB3 with evaluation and checkpoints, evaluate as the paper did.
+
+`run_trial` is what a Ray worker executes. It continues from the trial's latest checkpoint when
+one exists (a retried or resumed trial), proves that the env applied the requested weights,
+and fails with a readable reason on diverging physics or NaN.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import socket
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import torch
+from stable_baselines3 import PPO, SAC
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
+
+import envs
+from envs.rewards import RewardConfig
+from envs.vector import BatchedVecEnv
+from sweeper.errors import SweeperError
+from sweeper.spec import BUILTIN_TASKS, SweepSpec
+
+ALGORITHMS = {"PPO": PPO, "SAC": SAC}
+PPO_DEFAULTS = {"n_steps": 256, "batch_size": 256, "n_epochs": 10, "learning_rate": 3e-4,
+                "policy_kwargs": {"net_arch": [64, 64]}}
+CHECKPOINT = "checkpoint.zip"
+CURVE = "curve.json"
+
+Reporter = Callable[[int, float], bool]  # (step, objective) -> should the trial be pruned
+
+
+class TrialFailed(SweeperError):
+    """The trial cannot produce a result; the message is the reason recorded in the store."""
+
+
+class TrialPruned(SweeperError):
+    """The pruner stopped the trial on its intermediate objective."""
+
+
+def make_env(spec: SweepSpec, reward: RewardConfig) -> gym.Env:
+    """One evaluation env of the spec's task: built-in, gymnasium id or entry point."""
+    if spec.task in BUILTIN_TASKS:
+        return envs.make(spec.task, model=spec.model, reward=reward, **spec.task_kwargs)
+    if ":" in spec.task:
+        return gym.make(spec.task, reward=reward, **spec.task_kwargs).unwrapped
+    return gym.make(spec.task, reward=reward, **spec.task_kwargs).unwrapped
+
+
+def make_vec_env(spec: SweepSpec, reward: RewardConfig, seed: int) -> VecEnv:
+    """The training VecEnv: batched on mujoco.batch for built-in tasks, else DummyVecEnv."""
+    n = spec.train.n_envs
+    if spec.task in BUILTIN_TASKS:
+        return BatchedVecEnv(
+            spec.task, n, model=spec.model, reward=reward, seed=seed * 1000, **spec.task_kwargs
+        )
+    venv = DummyVecEnv([lambda: make_env(spec, reward) for _ in range(n)])
+    venv.seed(seed * 1000)
+    return venv
+
+
+def requested_weights(reward: RewardConfig) -> dict[str, float]:
+    return reward.weights()
+
+
+def check_weights(applied: dict[str, float] | None, reward: RewardConfig, where: str) -> None:
+    """Fail the trial when the env did not apply exactly the weights the trial asked for."""
+    wanted = requested_weights(reward)
+    if applied is None:
+        raise TrialFailed(f"{where} did not report info['reward_weights']; see the env contract")
+    differ = {k: (v, applied.get(k)) for k, v in wanted.items() if applied.get(k) != v}
+    if differ:
+        detail = ", ".join(f"{k}: asked {a}, applied {b}" for k, (a, b) in differ.items())
+        raise TrialFailed(f"swept weights did not reach the reward in {where} ({detail})")
+
+
+def evaluate(
+    model: Any, env: gym.Env, episodes: int, seed: int, deterministic: bool = True
+) -> dict[str, Any]:
+    """The paper's protocol: `episodes` episodes from the same seed, deterministic policy."""
+    metrics, diagnostics, applied = [], [], None
+    for ep in range(episodes):
+        obs, _ = env.reset(seed=seed + ep)
+        done = False
+        while not done:
+            action, _ = model.predict(obs, deterministic=deterministic)
+            obs, _, terminated, truncated, info = env.step(action)
+            applied = applied or info.get("reward_weights")
+            if "physics_error" in info:
+                raise TrialFailed(info["physics_error"])
+            done = terminated or truncated
+        metrics.append(info.get("episode_metrics", {}))
+        diagnostics.append(info.get("episode_diagnostics", {}))
+    return {
+        "metrics": _mean_of(metrics),
+        "diagnostics": _mean_of(diagnostics),
+        "episodes": diagnostics,
+        "applied_weights": applied,
+    }
+
+
+def _mean_of(rows: list[dict]) -> dict[str, float]:
+    keys = [k for k in rows[0] if all(isinstance(r.get(k), (int, float)) for r in rows)]
+    return {k: float(np.mean([r[k] for r in rows])) for k in keys}
+
+
+class TrialCallback(BaseCallback):
+    """Periodic evaluation (reported for pruning), checkpoints and checks of every step's info."""
+
+    def __init__(self, runner: TrialRunner) -> None:
+        super().__init__()
+        self.runner = runner
+        self.next_eval = runner.next_multiple(runner.spec.train.eval_every)
+        self.next_checkpoint = runner.next_multiple(runner.spec.train.checkpoint_every)
+        self.checked = False
+
+    def _on_step(self) -> bool:
+        infos = self.locals.get("infos", [])
+        if not self.checked and infos:
+            check_weights(infos[0].get("reward_weights"), self.runner.reward, "the training env")
+            self.checked = True
+        for info in infos:
+            if "physics_error" in info:
+                raise TrialFailed(info["physics_error"])
+        steps = self.num_timesteps
+        if steps >= self.next_checkpoint:
+            self.runner.save_checkpoint(self.model)
+            self.next_checkpoint += self.runner.spec.train.checkpoint_every
+        if steps >= self.next_eval:
+            self.next_eval += self.runner.spec.train.eval_every
+            if self.runner.intermediate(self.model, steps):
+                raise TrialPruned(f"pruned at step {steps}")
+        return True
+
+
+class TrialRunner:
+    """Trains and evaluates one (reward, seed) in its artifact folder."""
+
+    def __init__(
+        self,
+        spec: SweepSpec,
+        reward: dict[str, Any],
+        seed: int,
+        trial_dir: Path,
+        report: Reporter | None = None,
+    ) -> None:
+        self.spec = spec
+        self.reward = RewardConfig.from_dict(reward)
+        self.seed = seed
+        self.dir = Path(trial_dir)
+        self.report = report
+        self.curve: list[list[float]] = []
+        self.start_steps = 0
+
+    def next_multiple(self, every: int) -> int:
+        return (self.start_steps // every + 1) * every
+
+    def save_checkpoint(self, model: Any) -> None:
+        tmp = self.dir / "checkpoint.tmp.zip"
+        model.save(tmp)
+        os.replace(tmp, self.dir / CHECKPOINT)
+        (self.dir / CURVE).write_text(json.dumps(self.curve))
+
+    def intermediate(self, model: Any, steps: int) -> bool:
+        """Evaluate at a checkpoint of the learning curve; True when the trial should stop."""
+        result = evaluate(
+            model, self.eval_env, self.spec.evaluation.episodes, self.spec.evaluation.seed
+        )
+        value = result["metrics"].get(self.spec.objective_metric, float("nan"))
+        self.curve.append([steps, value])
+        (self.dir / CURVE).write_text(json.dumps(self.curve))
+        return bool(self.report and self.report(steps, value))
+
+    def run(self) -> dict[str, Any]:
+        torch.set_num_threads(1)
+        self.dir.mkdir(parents=True, exist_ok=True)
+        t0, c0 = time.time(), time.process_time()
+        spec = self.spec
+        venv = make_vec_env(spec, self.reward, self.seed)
+        self.eval_env = make_env(spec, self.reward)
+        algorithm = ALGORITHMS[spec.train.algorithm]
+        checkpoint = self.dir / CHECKPOINT
+        resumed = checkpoint.exists()
+        if resumed:
+            model = algorithm.load(checkpoint, env=venv, device=spec.train.device)
+            self.start_steps = model.num_timesteps
+            if (self.dir / CURVE).exists():
+                self.curve = json.loads((self.dir / CURVE).read_text())
+        else:
+            kwargs = dict(PPO_DEFAULTS) if spec.train.algorithm == "PPO" else {}
+            kwargs.update(spec.train.hyperparameters)
+            model = algorithm(
+                "MlpPolicy", venv, seed=self.seed, device=spec.train.device,
+                tensorboard_log=str(self.dir / "tb"), verbose=0, **kwargs,
+            )
+        remaining = spec.train.total_timesteps - self.start_steps
+        try:
+            if remaining > 0:
+                model.learn(remaining, callback=TrialCallback(self), reset_num_timesteps=False,
+                            tb_log_name="train")
+        except ValueError as exc:  # torch distributions reject NaN parameters
+            if "nan" in str(exc).lower():
+                raise TrialFailed(f"training diverged: NaN in the policy ({exc})") from exc
+            raise
+        model.save(self.dir / "final_model.zip")
+        self.save_checkpoint(model)
+        final = evaluate(model, self.eval_env, spec.evaluation.episodes, spec.evaluation.seed,
+                         spec.evaluation.deterministic)
+        check_weights(final["applied_weights"], self.reward, "the evaluation env")
+        (self.dir / "evaluation.json").write_text(json.dumps(final["episodes"], default=float))
+        objective = final["metrics"].get(spec.objective_metric)
+        if objective is None:
+            raise TrialFailed(
+                f"objective {spec.objective_metric!r} is not among the env's episode metrics "
+                f"({', '.join(final['metrics'])})"
+            )
+        return {
+            "objective": float(objective),
+            "metrics": final["metrics"],
+            "diagnostics": final["diagnostics"],
+            "applied_weights": final["applied_weights"],
+            "curve": self.curve,
+            "steps": int(model.num_timesteps),
+            "resumed_from": self.start_steps,
+            "wall_s": time.time() - t0,
+            "cpu_s": time.process_time() - c0,
+            "node": socket.gethostname(),
+            "artifacts": {
+                "dir": str(self.dir),
+                "model": str(self.dir / "final_model.zip"),
+                "tensorboard": str(self.dir / "tb"),
+                "evaluation": str(self.dir / "evaluation.json"),
+            },
+        }
+
+
+def run_trial(
+    spec: SweepSpec, reward: dict[str, Any], seed: int, trial_dir: Path,
+    report: Reporter | None = None,
+) -> dict[str, Any]:
+    """Train and evaluate one trial; returns its result record."""
+    return TrialRunner(spec, reward, seed, trial_dir, report).run()
