@@ -215,7 +215,7 @@ def start_ray(address: str | None, spec: SweepSpec) -> None:
     if address:
         ray.init(address=address, runtime_env=env, log_to_driver=False)
     else:
-        ray.init(num_cpus=os.cpu_count(), include_dashboard=False, runtime_env=env,
+        ray.init(address="local", num_cpus=os.cpu_count(), include_dashboard=False, runtime_env=env,
                  log_to_driver=False)
 
 

@@ -7,6 +7,7 @@ study name and the storage URL.
 from __future__ import annotations
 
 import re
+import time
 from typing import Any
 
 import optuna
@@ -22,6 +23,7 @@ optuna.logging.set_verbosity(optuna.logging.WARNING)
 
 SQLITE_BUSY_TIMEOUT_S = 60
 WIDE = FloatDistribution(0.0, 1e9)
+OPEN_ATTEMPTS = 5
 
 
 def redact(url: str) -> str:
@@ -36,10 +38,17 @@ def open_storage(url: str) -> optuna.storages.RDBStorage:
         kwargs = {"connect_args": {"timeout": SQLITE_BUSY_TIMEOUT_S}}
     else:
         kwargs = {"pool_pre_ping": True}
-    try:
-        return optuna.storages.RDBStorage(url, engine_kwargs=kwargs)
-    except Exception as exc:
-        raise StoreError(f"cannot open storage {redact(url)}: {redact(str(exc)).splitlines()[0]}") from None
+    for attempt in range(OPEN_ATTEMPTS):
+        try:
+            return optuna.storages.RDBStorage(url, engine_kwargs=kwargs)
+        except Exception as exc:
+            # two processes creating a fresh database race on its schema: try again
+            if attempt + 1 < OPEN_ATTEMPTS and "UNIQUE constraint" in str(exc):
+                time.sleep(0.2 * (attempt + 1))
+                continue
+            first_line = redact(str(exc)).splitlines()[0]
+            raise StoreError(f"cannot open storage {redact(url)}: {first_line}") from None
+    raise AssertionError("unreachable")
 
 
 def sampler_for(spec: SweepSpec) -> optuna.samplers.BaseSampler:

@@ -7,6 +7,7 @@ and fails with a readable reason on diverging physics or NaN.
 
 from __future__ import annotations
 
+import importlib
 import json
 import os
 import socket
@@ -46,11 +47,13 @@ class TrialPruned(SweeperError):
 
 
 def make_env(spec: SweepSpec, reward: RewardConfig) -> gym.Env:
-    """One evaluation env of the spec's task: built-in, gymnasium id or entry point."""
+    """One env of the spec's task: built-in name, `package.module:EnvClass` or gymnasium id."""
     if spec.task in BUILTIN_TASKS:
         return envs.make(spec.task, model=spec.model, reward=reward, **spec.task_kwargs)
     if ":" in spec.task:
-        return gym.make(spec.task, reward=reward, **spec.task_kwargs).unwrapped
+        module, _, name = spec.task.partition(":")
+        env_class = getattr(importlib.import_module(module), name)
+        return env_class(reward=reward, **spec.task_kwargs)
     return gym.make(spec.task, reward=reward, **spec.task_kwargs).unwrapped
 
 
@@ -181,6 +184,7 @@ class TrialRunner:
     def run(self) -> dict[str, Any]:
         torch.set_num_threads(1)
         self.dir.mkdir(parents=True, exist_ok=True)
+        (self.dir / "worker.pid").write_text(str(os.getpid()))
         t0, c0 = time.time(), time.process_time()
         spec = self.spec
         venv = make_vec_env(spec, self.reward, self.seed)

@@ -10,7 +10,11 @@ from envs.tasks.base import HCIEnv, StepOutcome, TaskSim
 
 
 class PointingSim(TaskSim):
-    """Targets of radius U[0.05, 0.15] m anywhere in the model's workspace in front."""
+    """Targets of radius U[0.05, 0.15] m anywhere in the model's workspace in front.
+
+    The distance term uses the distance to the target's surface (0 inside), so distance alone
+    gives no reason to stay inside: the dwell must be learned from the bonus, as in the paper.
+    """
 
     name = "pointing"
     main_metric = "success_rate"
@@ -63,7 +67,7 @@ class PointingSim(TaskSim):
         timeout = self.trial_t >= self.trial_steps_max
         for i in np.flatnonzero(success | timeout):
             self.end_trial(i, bool(success[i]), radius=float(self.radius[i]))
-        return StepOutcome(success.astype(float), d, surface, inside)
+        return StepOutcome(success.astype(float), surface, surface, inside)
 
 
 class PointingEnv(HCIEnv):

@@ -61,7 +61,7 @@ class TrackingSim(TaskSim):
         d = np.linalg.norm(tip - self.target, axis=1)
         surface = np.maximum(d - self.target_radius, 0.0)
         inside = d < self.target_radius
-        return StepOutcome(inside.astype(float), d, surface, inside)
+        return StepOutcome(inside.astype(float), surface, surface, inside)
 
 
 class TrackingEnv(HCIEnv):

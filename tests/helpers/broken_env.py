@@ -1,0 +1,16 @@
+"""A deliberately broken env for the weight-verification test: it ignores the bonus weight."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+from envs.rewards import RewardConfig
+from envs.tasks.pointing import PointingEnv
+
+
+class IgnoresBonusWeightEnv(PointingEnv):
+    """Trains with bonus weight 1 whatever it is asked for (the nested-config bug of FACTS.md),
+    and reports the weights it really applied."""
+
+    def __init__(self, reward: RewardConfig | None = None, **kwargs):
+        super().__init__(reward=replace(reward or RewardConfig(), bonus_weight=1.0), **kwargs)

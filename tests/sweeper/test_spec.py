@@ -1,0 +1,74 @@
+import pytest
+import yaml
+
+from sweeper.errors import SpecError
+from sweeper.spec import load_spec, parse_spec
+from tests.conftest import run_cli, write_spec
+
+BAD = {
+    "unknown key": ("rewrd: {}\n", "unknown field 'rewrd'", "did you mean 'reward'"),
+    "wrong type": ("train:\n  total_timesteps: lots\n", "train.total_timesteps", "valid integer"),
+    "negative weight": ("reward:\n  bonus_weight: [1, -2]\n", "reward.bonus_weight", "negative"),
+    "unknown task": ("task: pointng\n", "task: 'pointng'", "did you mean 'pointing'"),
+    "unknown model": ("model: arms\n", "model: 'arms'", "did you mean 'arm'"),
+    "unknown effort": ("reward:\n  effort_model: [dc, jack]\n", "effort_model", "did you mean 'jac'"),
+    "distribution in grid": ("reward:\n  bonus_weight: {loguniform: [1, 50]}\n", "bonus_weight",
+                             "search: random or tpe"),
+    "bad yaml": ("reward: [unclosed\n", "not valid YAML", ""),
+}
+
+
+@pytest.mark.parametrize("case", BAD)
+def test_bad_input_exits_2_names_the_problem_and_writes_nothing(tmp_path, case):
+    body, *expected = BAD[case]
+    path = tmp_path / "bad.yaml"
+    path.write_text("study: bad\n" + body)
+    db = tmp_path / "store.db"
+    for command in (["validate", path], ["submit", path, "--storage", f"sqlite:///{db}"]):
+        proc = run_cli(*command, cwd=tmp_path)
+        assert proc.returncode == 2, proc.stdout + proc.stderr
+        message = " ".join(proc.stderr.split())
+        assert "bad.yaml" in message
+        for text in expected:
+            assert text in message
+    assert not db.exists() and not (tmp_path / "sweeps.db").exists()
+
+
+def test_error_names_the_line(tmp_path):
+    path = tmp_path / "s.yaml"
+    path.write_text("study: s\ntask: pointing\ntrain:\n  n_envs: -3\n")
+    with pytest.raises(SpecError, match=r"s.yaml:4: train.n_envs"):
+        load_spec(path)
+
+
+def test_defaults_follow_the_paper():
+    spec = parse_spec({"study": "x"})
+    assert spec.evaluation.episodes == 5 and spec.evaluation.deterministic
+    assert spec.storage == "sqlite:///sweeps.db" and spec.artifacts == "runs/"
+    assert spec.objective_metric == "success_rate"
+    assert parse_spec({"study": "x", "task": "tracking"}).objective_metric == "time_inside"
+    assert parse_spec({"study": "x", "seeds": 3}).seeds == [0, 1, 2]
+
+
+def test_random_search_needs_budget():
+    with pytest.raises(SpecError, match="budget"):
+        parse_spec({"study": "x", "search": "tpe",
+                    "reward": {"bonus_weight": {"loguniform": [1, 50]}}})
+
+
+def test_validate_prints_expansion(tmp_path):
+    path = write_spec(tmp_path, seeds=3, steps=1000)
+    proc = run_cli("validate", path, check=True)
+    lines = dict(line.split(None, 1) for line in proc.stdout.splitlines())
+    assert lines["configs"] == "4" and lines["seeds"] == "3" and lines["trials"] == "12"
+    assert lines["total_steps"] == "12000"
+
+
+def test_studies_yaml_files_are_valid():
+    from pathlib import Path
+
+    files = sorted(Path("studies").glob("*.yaml"))
+    assert files
+    for f in files:
+        load_spec(f)
+        assert yaml.safe_load(f.read_text())["study"] == f.stem
