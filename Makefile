@@ -3,6 +3,7 @@ PYTHON ?= python3
 VENV ?= .venv
 TORCH_SPEC ?= torch==2.13.0
 PIP_TORCH_ARGS ?=
+MYO_SIM_SPEC ?= myo-sim==0.2.4
 BIN := $(VENV)/bin
 
 .PHONY: venv test test-fast demo bench lint clean
@@ -15,6 +16,8 @@ $(BIN)/python:
 $(VENV)/.installed: pyproject.toml | $(BIN)/python
 	$(BIN)/pip install -q $(PIP_TORCH_ARGS) "$(TORCH_SPEC)"
 	$(BIN)/pip install -q -e ".[test]"
+	# model mobl26: myo-sim pins mujoco<4 but runs on mujoco 4, so it is installed without deps
+	$(BIN)/pip install -q --no-deps "$(MYO_SIM_SPEC)"
 	touch $@
 
 venv: $(VENV)/.installed

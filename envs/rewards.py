@@ -160,10 +160,9 @@ def compose(
     The weighted terms carry their sign (distance and effort are negative), so
     reward == weighted.sum(axis=1) exactly.
     """
-    raw = np.stack([bonus, distance, effort], axis=1)
-    signed = np.array(
-        [config.bonus_weight, -config.distance_weight, -config.effort_weight], dtype=float
-    )
+    raw = np.empty((len(bonus), 3))
+    raw[:, 0], raw[:, 1], raw[:, 2] = bonus, distance, effort
+    signed = (config.bonus_weight, -config.distance_weight, -config.effort_weight)
     weighted = raw * signed
     reward = weighted[:, 0] + weighted[:, 1] + weighted[:, 2]
     return reward, weighted, raw

@@ -28,6 +28,11 @@ QACC_SCALE = 0.01
 VEL_STAGE = mujoco.mjtStage.mjSTAGE_VEL
 
 
+def row_norm(x: np.ndarray) -> np.ndarray:
+    """Euclidean norm of each row (faster than np.linalg.norm for small arrays)."""
+    return np.sqrt(np.einsum("ij,ij->i", x, x))
+
+
 @dataclass
 class StepOutcome:
     """What a task reports for every simulation after a control step (arrays of length n)."""
@@ -179,7 +184,7 @@ class TaskSim:
         """Proprioception (joint angles, velocities, accelerations, muscle activations, end
         effector position relative to the shoulder) followed by the task's observation."""
         qpos = self.qpos[:, self.arm_qpos]
-        parts = [
+        parts = (
             np.sin(qpos),
             np.cos(qpos),
             self.qvel[:, self.arm_dofs] * QVEL_SCALE,
@@ -187,18 +192,25 @@ class TaskSim:
             self.act,
             self.site_xpos[:, self.ee] - self.arm.shoulder,
             self.task_observation(),
-        ]
-        return np.concatenate(parts, axis=1).astype(np.float32)
+        )
+        obs = np.empty((self.n, self.obs_dim), dtype=np.float32)
+        start = 0
+        for part in parts:
+            end = start + part.shape[1]
+            obs[:, start:end] = part
+            start = end
+        return obs
 
     def _infos(self, weighted: np.ndarray, raw: np.ndarray) -> list[dict]:
-        w_rows, r_rows = weighted.tolist(), raw.tolist()
+        b, d, e = TERM_NAMES
+        weights = self.weights
         return [
             {
-                "reward_terms": dict(zip(TERM_NAMES, w)),
-                "reward_raw": dict(zip(TERM_NAMES, r)),
-                "reward_weights": self.weights,
+                "reward_terms": {b: w[0], d: w[1], e: w[2]},
+                "reward_raw": {b: r[0], d: r[1], e: r[2]},
+                "reward_weights": weights,
             }
-            for w, r in zip(w_rows, r_rows)
+            for w, r in zip(weighted.tolist(), raw.tolist())
         ]
 
     def _add_end_effector_geom(self, spec: mujoco.MjSpec) -> None:
@@ -258,7 +270,7 @@ class TaskSim:
         # jerk needs three position differences: skip the first two steps of an episode
         valid = self.t >= 3
         self.jerk_sq_sum += np.where(valid, np.sum(jerk * jerk, axis=1), 0.0)
-        self.path_length += np.linalg.norm(tip - self.prev_tip, axis=1)
+        self.path_length += row_norm(tip - self.prev_tip)
         self.prev_tip[:] = tip
         self.prev_vel[:] = vel
         self.prev_acc[:] = acc

@@ -7,7 +7,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from envs.tasks.base import HCIEnv, StepOutcome, TaskSim
+from envs.tasks.base import HCIEnv, StepOutcome, TaskSim, row_norm
 
 COLOURS = ("red", "green", "blue", "yellow")
 RGBA = ([0.9, 0.2, 0.2, 1], [0.2, 0.8, 0.3, 1], [0.2, 0.3, 0.9, 1], [0.9, 0.85, 0.2, 1])
@@ -115,7 +115,7 @@ class ChoiceReactionSim(TaskSim):
         self.counts[:, 1] += side
         self.counts[:, 2] += touched
         np.maximum(self.counts[:, 3], correct.max(axis=1), out=self.counts[:, 3])
-        d = np.linalg.norm(tip - self.button_face[self.colour], axis=1)
+        d = row_norm(tip - self.button_face[self.colour])
         self.note_approach(d / BUTTON_HALF[1], touched)
         timeout = self.trial_t >= self.trial_steps_max
         for i in np.flatnonzero(success | timeout):

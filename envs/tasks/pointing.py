@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from envs.tasks.base import HCIEnv, StepOutcome, TaskSim
+from envs.tasks.base import HCIEnv, StepOutcome, TaskSim, row_norm
 
 
 class PointingSim(TaskSim):
@@ -58,7 +58,7 @@ class PointingSim(TaskSim):
         )
 
     def update(self, tip: np.ndarray, sensors: np.ndarray | None) -> StepOutcome:
-        d = np.linalg.norm(tip - self.target, axis=1)
+        d = row_norm(tip - self.target)
         surface = np.maximum(d - self.radius, 0.0)
         inside = d < self.radius
         self.note_approach(surface / self.radius, inside)

@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from envs.tasks.base import HCIEnv, StepOutcome, TaskSim
+from envs.tasks.base import HCIEnv, StepOutcome, TaskSim, row_norm
 
 N_SINES = 2
 
@@ -58,7 +58,7 @@ class TrackingSim(TaskSim):
 
     def update(self, tip: np.ndarray, sensors: np.ndarray | None) -> StepOutcome:
         self._move(np.arange(self.n))
-        d = np.linalg.norm(tip - self.target, axis=1)
+        d = row_norm(tip - self.target)
         surface = np.maximum(d - self.target_radius, 0.0)
         inside = d < self.target_radius
         return StepOutcome(inside.astype(float), surface, surface, inside)

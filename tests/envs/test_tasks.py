@@ -120,6 +120,24 @@ def test_choice_reaction_contact_sensor_sees_a_real_press():
     assert sim.tip_force[0].max() > 0.0 or sim.counts[0, 2] > 0
 
 
+@pytest.fixture(scope="module")
+def mobl26_available():
+    pytest.importorskip("myo_sim", reason="model mobl26 needs myo-sim (installed by make test)")
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_every_task_runs_on_mobl26(task, mobl26_available):
+    cfg = RewardConfig(effort_model="ejk", effort_weight=1.0)
+    env = envs.make(task, model="mobl26", reward=cfg)
+    assert env.action_space.shape == (26,)
+    _, infos = rollout(env, 15)
+    for reward, info in infos:
+        assert reward == sum(info["reward_terms"].values())
+    assert any(info["reward_raw"]["effort"] > 0 for _, info in infos)
+    sim = env.sim
+    assert np.all(sim.arm.workspace_low[0] > sim.arm.shoulder[0])  # targets in front
+
+
 def test_pickle_roundtrip_gives_same_episode():
     env = envs.make("pointing", reward=RewardConfig(bonus_weight=3))
     clone = pickle.loads(pickle.dumps(env))

@@ -1,0 +1,111 @@
+"""Env throughput on one core: raw physics, single env, batched VecEnv (16 envs), PPO training.
+
+    python benchmarks/env_throughput.py [--json] [--models arm,mobl26] [--seconds 5]
+
+physics = raw mj_step per second divided by the frame skip (env-step equivalents, the limit);
+env = the gymnasium env; vec = BatchedVecEnv with 16 envs; ppo = PPO (16 envs x 256 steps,
+batch 256, 10 epochs, [64, 64]) learning, torch on one thread. All measured in one run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+import torch  # noqa: E402
+
+import envs  # noqa: E402
+from envs.errors import EnvConfigError  # noqa: E402
+from envs.vector import BatchedVecEnv  # noqa: E402
+
+TASK = "pointing"
+
+
+def rate(fn, seconds: float) -> float:
+    """Calls of fn per second over about `seconds`."""
+    fn()
+    count, start = 0, time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        fn()
+        count += 1
+    return count / (time.perf_counter() - start)
+
+
+def measure(model: str, seconds: float) -> dict:
+    env = envs.make(TASK, model=model)
+    env.reset(seed=0)
+    sim = env.sim
+    m = sim.model
+    data = mujoco.MjData(m)
+    data.ctrl[:] = 0.1
+
+    def physics():
+        for _ in range(100):
+            mujoco.mj_step(m, data)
+
+    physics_rate = rate(physics, seconds) * 100 / sim.frame_skip
+    action = np.full(env.action_space.shape, 0.1)
+
+    def single():
+        for _ in range(20):
+            _, _, term, trunc, _ = env.step(action)
+            if term or trunc:
+                env.reset()
+
+    env_rate = rate(single, seconds) * 20
+    vec = BatchedVecEnv(TASK, 16, model=model, seed=0)
+    vec.reset()
+    actions = np.full((16, env.action_space.shape[0]), 0.1)
+
+    def batched():
+        for _ in range(5):
+            vec.step(actions)
+
+    vec_rate = rate(batched, seconds) * 5 * 16
+    from stable_baselines3 import PPO
+
+    torch.set_num_threads(1)
+    ppo = PPO("MlpPolicy", vec, n_steps=256, batch_size=256, n_epochs=10,
+              policy_kwargs={"net_arch": [64, 64]}, seed=0, verbose=0)
+    ppo.learn(4096)
+    steps = max(4096 * 4, int(4096 * seconds))
+    start = time.perf_counter()
+    ppo.learn(steps, reset_num_timesteps=False)
+    ppo_rate = steps / (time.perf_counter() - start)
+    return {"model": model, "physics_steps_per_s": round(physics_rate),
+            "env_steps_per_s": round(env_rate), "vec_steps_per_s": round(vec_rate),
+            "ppo_steps_per_s": round(ppo_rate)}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--json", action="store_true", help="print one JSON line")
+    parser.add_argument("--models", default="arm,mobl26")
+    parser.add_argument("--seconds", type=float, default=5.0)
+    args = parser.parse_args()
+    rows = []
+    for model in args.models.split(","):
+        try:
+            rows.append(measure(model, args.seconds))
+        except EnvConfigError as exc:
+            print(f"# skipped {model}: {exc}")
+    if args.json:
+        print(json.dumps({"models": rows}))
+        return
+    print(f"{'model':8} {'physics/s':>10} {'env/s':>8} {'vec16/s':>8} {'ppo/s':>8}  "
+          "env/physics  vec/physics")
+    for r in rows:
+        p = r["physics_steps_per_s"]
+        print(f"{r['model']:8} {p:>10} {r['env_steps_per_s']:>8} {r['vec_steps_per_s']:>8} "
+              f"{r['ppo_steps_per_s']:>8}  {r['env_steps_per_s'] / p:>10.0%}  "
+              f"{r['vec_steps_per_s'] / p:>10.0%}")
+
+
+if __name__ == "__main__":
+    main()
