@@ -206,10 +206,12 @@ class Driver:
         self.in_flight.clear()
 
 
-def start_ray(address: str | None, spec: SweepSpec) -> None:
-    """Connect to a cluster at `address`, or start a local Ray with this machine's CPUs."""
+def start_ray(address: str | None, spec: SweepSpec) -> bool:
+    """Connect to a cluster at `address`, or start a local Ray with this machine's CPUs.
+
+    Returns False when Ray was already initialised by the caller (who then stops it)."""
     if ray.is_initialized():
-        return
+        return False
     env = {"env_vars": {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
                         "PYTHONPATH": os.pathsep.join([os.getcwd(), os.environ.get("PYTHONPATH", "")])}}
     if address:
@@ -217,6 +219,7 @@ def start_ray(address: str | None, spec: SweepSpec) -> None:
     else:
         ray.init(address="local", num_cpus=os.cpu_count(), include_dashboard=False, runtime_env=env,
                  log_to_driver=False)
+    return True
 
 
 def submit(
@@ -259,11 +262,12 @@ def _run(study: optuna.Study, spec: SweepSpec, url: str, address: str | None,
          max_parallel: int | None, progress: Progress | None) -> dict[str, int]:
     driver = Driver(study, spec, url, max_parallel, progress)
     driver.recover()
-    start_ray(address, spec)
+    started = start_ray(address, spec)
     try:
         return driver.run()
     finally:
-        ray.shutdown()
+        if started:
+            ray.shutdown()
 
 
 __all__ = ["submit", "resume", "StoreError"]

@@ -53,6 +53,7 @@ class TaskSim:
     trial_seconds: ClassVar[float] = 4.0
     task_obs_dim: ClassVar[int] = 0
     substep_sensors: ClassVar[bool] = False  # True: `update` receives per-substep sensordata
+    render_mode: ClassVar[str | None] = None
 
     def __init__(
         self,
