@@ -28,6 +28,13 @@ QACC_SCALE = 0.01
 VEL_STAGE = mujoco.mjtStage.mjSTAGE_VEL
 
 
+def _as_slice(indices: list[int]) -> slice | np.ndarray:
+    """A slice when the indices are one contiguous run (cheaper to index with), else an array."""
+    if indices == list(range(indices[0], indices[0] + len(indices))):
+        return slice(indices[0], indices[0] + len(indices))
+    return np.array(indices, dtype=int)
+
+
 def row_norm(x: np.ndarray) -> np.ndarray:
     """Euclidean norm of each row (faster than np.linalg.norm for small arrays)."""
     return np.sqrt(np.einsum("ij,ij->i", x, x))
@@ -84,9 +91,10 @@ class TaskSim:
         self.muscles = muscle_actuators(m)
         self.ee = m.site(self.arm.end_effector).id
         joints = [m.joint(j) for j in arm_joints]
-        self.arm_qpos = np.array([j.qposadr[0] for j in joints], dtype=int)
-        self.arm_dofs = np.array([j.dofadr[0] for j in joints], dtype=int)
-        work = [m.joint(j).dofadr[0] for j in self.arm.work_joints] or list(self.arm_dofs)
+        dofs = [j.dofadr[0] for j in joints]
+        self.arm_qpos = _as_slice([j.qposadr[0] for j in joints])
+        self.arm_dofs = _as_slice(dofs)
+        work = [m.joint(j).dofadr[0] for j in self.arm.work_joints] or dofs
         self.batch = mujoco.batch.Batch(m, n, nthread=nthread, persistent=True)
         b = self.batch
         self.qpos, self.qvel, self.act = b.bind("qpos"), b.bind("qvel"), b.bind("act")
@@ -99,7 +107,8 @@ class TaskSim:
         self.trial_steps_max = int(round(self.trial_seconds / self.dt))
         self.rngs = [np.random.default_rng(None if seed is None else seed + i) for i in range(n)]
         nact = len(self.muscles)
-        self.obs_dim = 2 * len(self.arm_qpos) + 2 * len(self.arm_dofs) + m.na + 3 + self.task_obs_dim
+        nq, nv = len(joints), len(joints)
+        self.obs_dim = 2 * nq + 2 * nv + m.na + 3 + self.task_obs_dim
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, (self.obs_dim,), np.float32)
         self.action_space = gym.spaces.Box(0.0, 1.0, (nact,), np.float32)
         self._init_bookkeeping()
@@ -132,7 +141,8 @@ class TaskSim:
         ids = np.arange(self.n) if ids is None else np.asarray(ids, dtype=int)
         self.batch.reset(ids, stage=mujoco.mjtStage.mjSTAGE_NONE)
         if self.arm.start_qpos is not None:
-            self.qpos[np.ix_(ids, self.arm_qpos)] = self.arm.start_qpos
+            for i in ids:
+                self.qpos[i, self.arm_qpos] = self.arm.start_qpos
         self.batch.forward(ids)
         self.effort.reset(ids, self.qacc, self.tau)
         tip = self.site_xpos[:, self.ee]
@@ -171,7 +181,7 @@ class TaskSim:
         terminated = self.terminal & done
         truncated = done & ~terminated
         infos = self._infos(weighted, raw)
-        for i in np.flatnonzero(done):
+        for i in np.flatnonzero(done) if done.any() else ():
             infos[i]["episode_metrics"] = self.episode_metrics(i)
             infos[i]["episode_diagnostics"] = self.episode_diagnostics(i)
             if diverged[i]:

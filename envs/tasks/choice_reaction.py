@@ -118,7 +118,8 @@ class ChoiceReactionSim(TaskSim):
         d = row_norm(tip - self.button_face[self.colour])
         self.note_approach(d / BUTTON_HALF[1], touched)
         timeout = self.trial_t >= self.trial_steps_max
-        for i in np.flatnonzero(success | timeout):
+        ended = success | timeout
+        for i in np.flatnonzero(ended) if ended.any() else ():
             wrong_n, side_n, touch_n, peak = self.counts[i]
             self.end_trial(
                 i, bool(success[i]), button=COLOURS[self.colour[i]], wrong_presses=int(wrong_n),

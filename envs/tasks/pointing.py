@@ -65,7 +65,8 @@ class PointingSim(TaskSim):
         self.dwell = np.where(inside, self.dwell + 1, 0)
         success = self.dwell >= self.dwell_steps
         timeout = self.trial_t >= self.trial_steps_max
-        for i in np.flatnonzero(success | timeout):
+        ended = success | timeout
+        for i in np.flatnonzero(ended) if ended.any() else ():
             self.end_trial(i, bool(success[i]), radius=float(self.radius[i]))
         return StepOutcome(success.astype(float), surface, surface, inside)
 
