@@ -5,7 +5,8 @@
 overhead_s_per_trial: (sweep wall time after Ray started) / trials - the same trial's wall time
 when `run_trial` is called directly, with trainings of --short-steps steps, one at a time.
 speedup_2_vs_1: wall time of 2 trainings of >= 30 s run one at a time over the same 2 run two
-at a time (local Ray, one CPU per trial).
+at a time (local Ray, one CPU per trial); hardware_speedup_2_vs_1: the same two trainings
+without the sweeper, in two plain processes, the machine's own ceiling.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import json
 import os
 import tempfile
 import time
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
@@ -38,9 +40,11 @@ def spec_for(root: Path, study: str, steps: int, configs: int) -> dict:
 
 
 def sweep_wall(spec_dict: dict, parallel: int) -> float:
-    """Wall seconds of a sweep, from the first dispatch to the last result."""
+    """Wall seconds of a sweep, after Ray started and its workers imported the trainer (the
+    one-time start-up of a sweep), from the first dispatch to the last result."""
     spec = parse_spec(spec_dict)
     driver.start_ray(None, spec)
+    driver.warm_workers(parallel, 1.0)
     start = time.perf_counter()
     final = driver.submit(spec, max_parallel=parallel)
     wall = time.perf_counter() - start
@@ -69,9 +73,22 @@ def main() -> None:
         overhead = swept / args.trials - direct
         one = sweep_wall(spec_for(root, "serial", args.long_steps, 2), 1)
         two = sweep_wall(spec_for(root, "parallel", args.long_steps, 2), 2)
+        long = parse_spec(spec_for(root, "raw", args.long_steps, 2))
+        def jobs(tag: str) -> list[tuple]:
+            return [(long, t.reward, 0, root / f"{tag}{i}") for i, t in enumerate(expand(long))]
+
+        with ProcessPoolExecutor(2) as pool:
+            start = time.perf_counter()
+            for job in jobs("raw_serial"):
+                pool.submit(run_trial, *job).result()
+            raw_one = time.perf_counter() - start
+            start = time.perf_counter()
+            list(pool.map(run_trial, *zip(*jobs("raw_parallel"))))
+            raw_two = time.perf_counter() - start
     result = {"overhead_s_per_trial": round(overhead, 3),
               "overhead_fraction": round(overhead / direct, 4),
               "speedup_2_vs_1": round(one / two, 3),
+              "hardware_speedup_2_vs_1": round(raw_one / raw_two, 3),
               "direct_trial_s": round(direct, 2), "long_trial_s": round(one / 2, 1)}
     if args.json:
         print(json.dumps(result))

@@ -15,7 +15,8 @@ from rich.table import Table
 from sweeper import driver, results
 from sweeper.errors import SweeperError
 from sweeper.expand import expand, summary
-from sweeper.spec import load_spec
+from sweeper.guideline import story
+from sweeper.spec import load_spec, parse_spec
 from sweeper.store import counts, load_study, open_storage, redact
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
@@ -93,6 +94,46 @@ def resume(
     except KeyboardInterrupt:
         raise typer.Exit(130) from None
     console.print(f"study {study}: {final['complete']} complete, {final['fail']} failed")
+
+
+@app.command()
+def autotune(
+    task: str = typer.Option(..., "--task", help="pointing, tracking, choice_reaction, ..."),
+    model: str = typer.Option("arm", "--model"),
+    budget: int = typer.Option(None, "--budget", help="Most trainings to spend (default 10 rounds)."),
+    storage: str = StorageOpt,
+    study: str = typer.Option(None, "--study", help="Study name (default autotune_TASK_MODEL)."),
+    seeds: int = typer.Option(1, "--seeds", help="Seeds per round, trained in parallel."),
+    steps: int = typer.Option(500_000, "--steps", help="Training steps per training."),
+    address: str = typer.Option(None, help="Ray cluster address HOST:PORT."),
+) -> None:
+    """Tune the reward with the paper's guidelines G1-G5 until the task succeeds."""
+    data = {"study": study or f"autotune_{task}_{model}", "task": task, "model": model,
+            "search": "guideline", "budget": budget, "seeds": seeds,
+            "train": {"total_timesteps": steps, "eval_every": max(steps // 10, 2048),
+                      "checkpoint_every": max(steps // 5, 1)}, "storage": storage}
+    try:
+        spec = parse_spec(data, "sweeper autotune")
+        driver.submit(spec, storage, address, None, False, _progress_printer())
+        s, _ = load_study(spec.study, open_storage(storage))
+    except SweeperError as exc:
+        _fail(exc)
+    except KeyboardInterrupt:
+        raise typer.Exit(130) from None
+    sys.stdout.write(story(s.user_attrs.get("decisions", []), spec.objective_metric) + "\n")
+
+
+@app.command()
+def explain(study: str, storage: str = StorageOpt) -> None:
+    """Print an autotune study's decisions: guideline, evidence, next configuration."""
+    try:
+        s, spec = load_study(study, open_storage(storage))
+    except SweeperError as exc:
+        _fail(exc)
+    decisions = s.user_attrs.get("decisions")
+    if not decisions:
+        _fail(SweeperError(f"study {study!r} has no guideline decisions (search: {spec.search})"))
+    sys.stdout.write(story(decisions, spec.objective_metric) + "\n")
 
 
 @app.command()

@@ -64,6 +64,19 @@ def _run_remote(
     return {"state": "complete", **result}
 
 
+@ray.remote
+def _warm_up() -> int:
+    """Import the trainer in a worker, so the first trial does not pay for it."""
+    import sweeper.trial  # noqa: F401
+
+    return os.getpid()
+
+
+def warm_workers(n: int, cpus: float) -> None:
+    """Start and warm `n` workers at once (a one-time cost of a sweep, not of each trial)."""
+    ray.get([_warm_up.options(num_cpus=cpus).remote() for _ in range(n)])
+
+
 def check_same_spec(old: SweepSpec, new: SweepSpec, extend: bool) -> None:
     """Refuse a different spec under an existing study name, unless --extend only adds to it."""
     a, b = old.model_dump(mode="json"), new.model_dump(mode="json")
@@ -92,7 +105,9 @@ class Driver:
         storage_url: str,
         max_parallel: int | None = None,
         progress: Progress | None = None,
+        stop_at: float | None = None,
     ) -> None:
+        self.stop_at = stop_at
         self.study = study
         self.spec = spec
         self.storage_url = storage_url
@@ -111,14 +126,21 @@ class Driver:
                 t._trial_id, "fail_reason", "the driver stopped while this trial ran; re-enqueued"
             )
             self.study._storage.set_trial_state_values(t._trial_id, TrialState.FAIL)
-            self.study.enqueue_trial(t.params, user_attrs=dict(t.user_attrs) | {"retry_of": t.number})
+            self.study.enqueue_trial(
+                t.params, user_attrs=_identity(t.user_attrs) | {"retry_of": t.number}
+            )
         return len(leftovers)
 
     def _waiting(self) -> int:
         return len(self.study.get_trials(deepcopy=False, states=(TrialState.WAITING,)))
 
     def _can_ask(self) -> bool:
-        if self.spec.search == "grid":
+        if self.stop_at is not None and any(
+            t.value is not None and t.value >= self.stop_at
+            for t in self.study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
+        ):
+            return False
+        if self.spec.search in ("grid", "guideline"):
             return self._waiting() > 0
         made = len(self.study.get_trials(deepcopy=False)) - counts(self.study)["fail"]
         return self._waiting() > 0 or made < (self.spec.budget or 0)
@@ -164,16 +186,33 @@ class Driver:
         done_now = c["complete"] - self.done_at_start
         elapsed = time.time() - self.started
         left = c["waiting"] + len(self.in_flight)
-        if self.spec.search != "grid":
+        if self.spec.search in ("random", "tpe"):
             left = max(left, (self.spec.budget or 0) - c["complete"] - c["pruned"])
         eta = elapsed / done_now * left if done_now else None
         self.progress({"done": c["complete"], "running": len(self.in_flight), "failed": c["fail"],
                        "pruned": c["pruned"], "left": left, "eta_s": eta})
 
+    def parallel_limit(self) -> int:
+        cpus = ray.available_resources().get("CPU", 1)
+        return self.max_parallel or max(1, int(cpus // self.spec.resources.cpus))
+
     def run(self) -> dict[str, int]:
-        """Dispatch until every trial is told; Ctrl-C re-enqueues the running ones."""
-        limit = self.max_parallel or max(1, int(ray.available_resources().get("CPU", 1)
-                                                // self.spec.resources.cpus))
+        """Run the study to its end; Ctrl-C re-enqueues the running trials."""
+        if self._waiting() or self.spec.search != "grid":
+            warm_workers(self.parallel_limit(), self.spec.resources.cpus)
+        if self.spec.search != "guideline":
+            return self.drain()
+        from sweeper.autotune import GuidelineTuner
+
+        tuner = GuidelineTuner(self.study, self.spec)
+        while True:
+            self.drain()
+            if not tuner.advance():
+                return counts(self.study)
+
+    def drain(self) -> dict[str, int]:
+        """Dispatch until every waiting (or, for random/TPE, budgeted) trial is told."""
+        limit = self.parallel_limit()
         try:
             while True:
                 while len(self.in_flight) < limit and self._can_ask():
@@ -201,9 +240,13 @@ class Driver:
             ray.cancel(ref, force=True)
             trial.set_user_attr("fail_reason", "interrupted by the user; re-enqueued")
             self.study.tell(trial, state=TrialState.FAIL)
-            self.study.enqueue_trial(trial.params, user_attrs={
-                "config_id": trial.user_attrs.get("config_id"), "seed": trial.user_attrs.get("seed")})
+            self.study.enqueue_trial(trial.params, user_attrs=_identity(trial.user_attrs))
         self.in_flight.clear()
+
+
+def _identity(attrs: dict[str, Any]) -> dict[str, Any]:
+    """The user attributes that identify a trial (kept when it is enqueued again)."""
+    return {k: attrs[k] for k in ("config_id", "seed", "round") if k in attrs}
 
 
 def start_ray(address: str | None, spec: SweepSpec) -> bool:
@@ -229,8 +272,11 @@ def submit(
     max_parallel: int | None = None,
     extend: bool = False,
     progress: Progress | None = None,
+    stop_at: float | None = None,
 ) -> dict[str, int]:
-    """Create (or extend) the study of `spec`, enqueue its grid and run it."""
+    """Create (or extend) the study of `spec`, enqueue its grid and run it.
+
+    With `stop_at`, no new trial starts once one reached that objective."""
     url = storage_url or spec.storage
     trials = expand(spec) if spec.search == "grid" else []
     storage = open_storage(url)
@@ -241,7 +287,7 @@ def submit(
     else:
         study = create_study(spec, storage)
     enqueue(study, trials)
-    return _run(study, spec, url, address, max_parallel, progress)
+    return _run(study, spec, url, address, max_parallel, progress, stop_at)
 
 
 def resume(
@@ -259,8 +305,9 @@ def resume(
 
 
 def _run(study: optuna.Study, spec: SweepSpec, url: str, address: str | None,
-         max_parallel: int | None, progress: Progress | None) -> dict[str, int]:
-    driver = Driver(study, spec, url, max_parallel, progress)
+         max_parallel: int | None, progress: Progress | None,
+         stop_at: float | None = None) -> dict[str, int]:
+    driver = Driver(study, spec, url, max_parallel, progress, stop_at)
     driver.recover()
     started = start_ray(address, spec)
     try:

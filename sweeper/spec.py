@@ -96,6 +96,28 @@ class ResourcesSpec(Strict):
     gpus: float = Field(0.0, ge=0)
 
 
+class GuidelineSpec(Strict):
+    """`search: guideline` settings: a start reward (default: the guidelines' own) and
+    overrides of `sweeper.guideline.GuidelineParams`."""
+
+    start: dict[str, Any] | None = None
+    params: dict[str, float] = Field(default_factory=dict)
+
+    @model_validator(mode="after")
+    def _check(self) -> GuidelineSpec:
+        from sweeper.guideline import GuidelineParams
+
+        valid = GuidelineParams.__dataclass_fields__
+        for key in self.params:
+            if key not in valid:
+                raise ValueError(f"guideline.params: unknown {key!r}{nearest(key, valid)}")
+        if self.start is not None:
+            from envs.rewards import RewardConfig
+
+            RewardConfig.from_dict(self.start)
+        return self
+
+
 class SweepSpec(Strict):
     """A whole sweep: what to train, over which rewards and seeds, and where to record it."""
 
@@ -108,7 +130,8 @@ class SweepSpec(Strict):
     train: TrainSpec = Field(default_factory=TrainSpec)
     evaluation: EvaluationSpec = Field(default_factory=EvaluationSpec)
     objective: str | None = None
-    search: Literal["grid", "random", "tpe"] = "grid"
+    search: Literal["grid", "random", "tpe", "guideline"] = "grid"
+    guideline: GuidelineSpec = Field(default_factory=GuidelineSpec)
     budget: int | None = Field(None, gt=0)
     pruner: Literal["none", "median", "hyperband"] = "none"
     resources: ResourcesSpec = Field(default_factory=ResourcesSpec)
@@ -166,7 +189,7 @@ class SweepSpec(Strict):
                 f"reward.{distributions[0]}: a distribution needs search: random or tpe "
                 "(grid search takes lists)"
             )
-        if self.search != "grid" and self.budget is None:
+        if self.search in ("random", "tpe") and self.budget is None:
             raise ValueError(f"budget: search {self.search!r} needs a number of trials")
         return self
 

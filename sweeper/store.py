@@ -52,9 +52,10 @@ def open_storage(url: str) -> optuna.storages.RDBStorage:
 
 
 def sampler_for(spec: SweepSpec) -> optuna.samplers.BaseSampler:
+    seed = spec.seeds[0]  # repeated studies with other seeds sample other points
     if spec.search == "tpe":
-        return optuna.samplers.TPESampler(seed=0, n_startup_trials=min(5, spec.budget or 5))
-    return optuna.samplers.RandomSampler(seed=0)
+        return optuna.samplers.TPESampler(seed=seed, n_startup_trials=min(5, spec.budget or 5))
+    return optuna.samplers.RandomSampler(seed=seed)
 
 
 def pruner_for(spec: SweepSpec) -> optuna.pruners.BasePruner:
@@ -104,7 +105,7 @@ def load_study(name: str, storage: optuna.storages.BaseStorage) -> tuple[optuna.
 
 def distributions(spec: SweepSpec) -> dict[str, BaseDistribution]:
     """The distributions of a trial's params; the same for every trial of a study."""
-    if spec.search == "grid":
+    if spec.search in ("grid", "guideline"):
         dists: dict[str, BaseDistribution] = {
             "bonus_weight": WIDE, "distance_weight": WIDE, "effort_weight": WIDE,
             "distance_kind": CategoricalDistribution(DISTANCE_KINDS),
@@ -129,8 +130,11 @@ def distributions(spec: SweepSpec) -> dict[str, BaseDistribution]:
     return dists
 
 
-def enqueue(study: optuna.Study, trials: list[TrialConfig], again: bool = False) -> int:
-    """Enqueue trials not yet in the study (skip-if-exists); returns how many were added."""
+def enqueue(study: optuna.Study, trials: list[TrialConfig], again: bool = False,
+            **attrs: Any) -> int:
+    """Enqueue trials not yet in the study (skip-if-exists); returns how many were added.
+
+    `attrs` are extra user attributes of the new trials (the guideline tuner's round)."""
     known = {key(t) for t in study.get_trials(deepcopy=False)}
     added = 0
     for trial in trials:
@@ -138,7 +142,7 @@ def enqueue(study: optuna.Study, trials: list[TrialConfig], again: bool = False)
             continue
         study.enqueue_trial(
             trial.params,
-            user_attrs={"config_id": trial.config_id, "seed": trial.seed},
+            user_attrs={"config_id": trial.config_id, "seed": trial.seed, **attrs},
             skip_if_exists=not again,
         )
         added += 1
