@@ -16,13 +16,13 @@ import time
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
-import mujoco  # noqa: E402
-import numpy as np  # noqa: E402
-import torch  # noqa: E402
+import mujoco
+import numpy as np
+import torch
 
-import envs  # noqa: E402
-from envs.errors import EnvConfigError  # noqa: E402
-from envs.vector import BatchedVecEnv  # noqa: E402
+import envs
+from envs.errors import EnvConfigError
+from envs.vector import BatchedVecEnv
 
 TASK = "pointing"
 
@@ -71,16 +71,28 @@ def measure(model: str, seconds: float) -> dict:
     from stable_baselines3 import PPO
 
     torch.set_num_threads(1)
-    ppo = PPO("MlpPolicy", vec, n_steps=256, batch_size=256, n_epochs=10,
-              policy_kwargs={"net_arch": [64, 64]}, seed=0, verbose=0)
+    ppo = PPO(
+        "MlpPolicy",
+        vec,
+        n_steps=256,
+        batch_size=256,
+        n_epochs=10,
+        policy_kwargs={"net_arch": [64, 64]},
+        seed=0,
+        verbose=0,
+    )
     ppo.learn(4096)
     steps = max(4096 * 4, int(4096 * seconds))
     start = time.perf_counter()
     ppo.learn(steps, reset_num_timesteps=False)
     ppo_rate = steps / (time.perf_counter() - start)
-    return {"model": model, "physics_steps_per_s": round(physics_rate),
-            "env_steps_per_s": round(env_rate), "vec_steps_per_s": round(vec_rate),
-            "ppo_steps_per_s": round(ppo_rate)}
+    return {
+        "model": model,
+        "physics_steps_per_s": round(physics_rate),
+        "env_steps_per_s": round(env_rate),
+        "vec_steps_per_s": round(vec_rate),
+        "ppo_steps_per_s": round(ppo_rate),
+    }
 
 
 def main() -> None:
@@ -98,13 +110,17 @@ def main() -> None:
     if args.json:
         print(json.dumps({"models": rows}))
         return
-    print(f"{'model':8} {'physics/s':>10} {'env/s':>8} {'vec16/s':>8} {'ppo/s':>8}  "
-          "env/physics  vec/physics")
+    print(
+        f"{'model':8} {'physics/s':>10} {'env/s':>8} {'vec16/s':>8} {'ppo/s':>8}  "
+        "env/physics  vec/physics"
+    )
     for r in rows:
         p = r["physics_steps_per_s"]
-        print(f"{r['model']:8} {p:>10} {r['env_steps_per_s']:>8} {r['vec_steps_per_s']:>8} "
-              f"{r['ppo_steps_per_s']:>8}  {r['env_steps_per_s'] / p:>10.0%}  "
-              f"{r['vec_steps_per_s'] / p:>10.0%}")
+        print(
+            f"{r['model']:8} {p:>10} {r['env_steps_per_s']:>8} {r['vec_steps_per_s']:>8} "
+            f"{r['ppo_steps_per_s']:>8}  {r['env_steps_per_s'] / p:>10.0%}  "
+            f"{r['vec_steps_per_s'] / p:>10.0%}"
+        )
 
 
 if __name__ == "__main__":

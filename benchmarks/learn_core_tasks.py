@@ -50,11 +50,21 @@ def run_seed(task: str, seed: int, eval_every: int) -> dict:
     from envs.vector import BatchedVecEnv
 
     torch.set_num_threads(1)
-    reward = RewardConfig(bonus_weight=BONUS[task], distance_kind="exponential",
-                          distance_weight=1.0)
+    reward = RewardConfig(
+        bonus_weight=BONUS[task], distance_kind="exponential", distance_weight=1.0
+    )
     venv = BatchedVecEnv(task, 16, reward=reward, seed=seed * 1000)
-    model = PPO("MlpPolicy", venv, n_steps=256, batch_size=256, n_epochs=10,
-                learning_rate=3e-4, policy_kwargs={"net_arch": [64, 64]}, seed=seed, verbose=0)
+    model = PPO(
+        "MlpPolicy",
+        venv,
+        n_steps=256,
+        batch_size=256,
+        n_epochs=10,
+        learning_rate=3e-4,
+        policy_kwargs={"net_arch": [64, 64]},
+        seed=seed,
+        verbose=0,
+    )
     train_s, curve, reached, extra = 0.0, [], None, 0
     while model.num_timesteps < BUDGET[task]:
         start = time.perf_counter()
@@ -72,12 +82,19 @@ def run_seed(task: str, seed: int, eval_every: int) -> dict:
                 break
     final = curve[-1][1]
     if task == "tracking":
-        return {"seed": seed, "time_inside": final["time_inside"],
-                "mean_distance": final["mean_distance"], "steps": model.num_timesteps}
-    return {"seed": seed, "steps_to_90": reached[0] if reached else None,
-            "wall_s_to_90": round(reached[1], 1) if reached else None,
-            "final_success": final["success_rate"], "final_completion_time":
-            final["completion_time"]}
+        return {
+            "seed": seed,
+            "time_inside": final["time_inside"],
+            "mean_distance": final["mean_distance"],
+            "steps": model.num_timesteps,
+        }
+    return {
+        "seed": seed,
+        "steps_to_90": reached[0] if reached else None,
+        "wall_s_to_90": round(reached[1], 1) if reached else None,
+        "final_success": final["success_rate"],
+        "final_completion_time": final["completion_time"],
+    }
 
 
 def median_or_none(values: list) -> float | None:
@@ -103,9 +120,11 @@ def main() -> None:
         if task == "tracking":
             out[task] = {"runs": task_runs}
         else:
-            out[task] = {"runs": task_runs,
-                         "median_steps_to_90": median_or_none([r["steps_to_90"] for r in task_runs]),
-                         "median_wall_s_to_90": median_or_none([r["wall_s_to_90"] for r in task_runs])}
+            out[task] = {
+                "runs": task_runs,
+                "median_steps_to_90": median_or_none([r["steps_to_90"] for r in task_runs]),
+                "median_wall_s_to_90": median_or_none([r["wall_s_to_90"] for r in task_runs]),
+            }
     if args.json:
         print(json.dumps(out))
         return
@@ -114,8 +133,10 @@ def main() -> None:
         for r in result["runs"]:
             print("  ", r)
         if "median_steps_to_90" in result:
-            print(f"   median steps to 90%: {result['median_steps_to_90']}, "
-                  f"median wall s: {result['median_wall_s_to_90']}")
+            print(
+                f"   median steps to 90%: {result['median_steps_to_90']}, "
+                f"median wall s: {result['median_wall_s_to_90']}"
+            )
 
 
 if __name__ == "__main__":

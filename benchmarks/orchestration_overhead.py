@@ -21,21 +21,23 @@ from pathlib import Path
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
-import ray  # noqa: E402
+import ray
 
-from sweeper import driver  # noqa: E402
-from sweeper.expand import expand  # noqa: E402
-from sweeper.spec import parse_spec  # noqa: E402
-from sweeper.trial import run_trial  # noqa: E402
+from sweeper import driver
+from sweeper.expand import expand
+from sweeper.spec import parse_spec
+from sweeper.trial import run_trial
 
 
 def spec_for(root: Path, study: str, steps: int, configs: int) -> dict:
     return {
-        "study": study, "task": "pointing",
+        "study": study,
+        "task": "pointing",
         "reward": {"bonus_weight": [8.0 + i for i in range(configs)]},
         "train": {"total_timesteps": steps, "eval_every": steps, "checkpoint_every": steps},
         "evaluation": {"episodes": 1},
-        "storage": f"sqlite:///{root / 'bench.db'}", "artifacts": str(root / "runs"),
+        "storage": f"sqlite:///{root / 'bench.db'}",
+        "artifacts": str(root / "runs"),
     }
 
 
@@ -74,6 +76,7 @@ def main() -> None:
         one = sweep_wall(spec_for(root, "serial", args.long_steps, 2), 1)
         two = sweep_wall(spec_for(root, "parallel", args.long_steps, 2), 2)
         long = parse_spec(spec_for(root, "raw", args.long_steps, 2))
+
         def jobs(tag: str) -> list[tuple]:
             return [(long, t.reward, 0, root / f"{tag}{i}") for i, t in enumerate(expand(long))]
 
@@ -85,11 +88,14 @@ def main() -> None:
             start = time.perf_counter()
             list(pool.map(run_trial, *zip(*jobs("raw_parallel"))))
             raw_two = time.perf_counter() - start
-    result = {"overhead_s_per_trial": round(overhead, 3),
-              "overhead_fraction": round(overhead / direct, 4),
-              "speedup_2_vs_1": round(one / two, 3),
-              "hardware_speedup_2_vs_1": round(raw_one / raw_two, 3),
-              "direct_trial_s": round(direct, 2), "long_trial_s": round(one / 2, 1)}
+    result = {
+        "overhead_s_per_trial": round(overhead, 3),
+        "overhead_fraction": round(overhead / direct, 4),
+        "speedup_2_vs_1": round(one / two, 3),
+        "hardware_speedup_2_vs_1": round(raw_one / raw_two, 3),
+        "direct_trial_s": round(direct, 2),
+        "long_trial_s": round(one / 2, 1),
+    }
     if args.json:
         print(json.dumps(result))
     else:

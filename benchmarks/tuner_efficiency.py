@@ -22,35 +22,48 @@ from pathlib import Path
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
-import optuna  # noqa: E402
+import optuna
 
-from sweeper import driver  # noqa: E402
-from sweeper.spec import parse_spec  # noqa: E402
-from sweeper.store import load_study, open_storage  # noqa: E402
+from sweeper import driver
+from sweeper.spec import parse_spec
+from sweeper.store import load_study, open_storage
 
 TARGET = 0.9
-SPACE = {"bonus_weight": {"loguniform": [0.1, 100]},
-         "distance_kind": {"choice": ["absolute", "squared", "exponential"]},
-         "distance_weight": {"loguniform": [0.1, 10]},
-         "effort_model": {"choice": ["zero", "dc", "ctc", "jac", "ejk"]},
-         "effort_weight": {"loguniform": [0.05, 20]}}
-BAD_START = {"bonus_weight": 8.0, "distance_kind": "exponential", "distance_weight": 0.1,
-             "effort_model": "jac", "effort_weight": 20.0}
+SPACE = {
+    "bonus_weight": {"loguniform": [0.1, 100]},
+    "distance_kind": {"choice": ["absolute", "squared", "exponential"]},
+    "distance_weight": {"loguniform": [0.1, 10]},
+    "effort_model": {"choice": ["zero", "dc", "ctc", "jac", "ejk"]},
+    "effort_weight": {"loguniform": [0.05, 20]},
+}
+BAD_START = {
+    "bonus_weight": 8.0,
+    "distance_kind": "exponential",
+    "distance_weight": 0.1,
+    "effort_model": "jac",
+    "effort_weight": 20.0,
+}
 
 
 def base(root: Path, study: str, task: str, rep: int, steps: int, budget: int) -> dict:
-    return {"study": study, "task": task, "seeds": [rep], "budget": budget,
-            "train": {"total_timesteps": steps, "eval_every": steps // 8,
-                      "checkpoint_every": steps},
-            "objective": "success_rate",
-            "storage": f"sqlite:///{root / 'tuner.db'}", "artifacts": str(root / "runs")}
+    return {
+        "study": study,
+        "task": task,
+        "seeds": [rep],
+        "budget": budget,
+        "train": {"total_timesteps": steps, "eval_every": steps // 8, "checkpoint_every": steps},
+        "objective": "success_rate",
+        "storage": f"sqlite:///{root / 'tuner.db'}",
+        "artifacts": str(root / "runs"),
+    }
 
 
 def trainings_to_target(study: optuna.Study) -> int | None:
     """1-based count of trainings (in order) until the first one reaching the target."""
-    done = sorted((t for t in study.get_trials() if t.state.name in ("COMPLETE", "FAIL",
-                                                                     "PRUNED")),
-                  key=lambda t: t.number)
+    done = sorted(
+        (t for t in study.get_trials() if t.state.name in ("COMPLETE", "FAIL", "PRUNED")),
+        key=lambda t: t.number,
+    )
     for count, t in enumerate(done, 1):
         if t.value is not None and t.value >= TARGET:
             return count

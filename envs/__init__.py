@@ -46,4 +46,4 @@ def _register() -> None:
 
 _register()
 
-__all__ = ["make", "task_class", "RewardConfig", "EnvConfigError", "load_model", "GYM_IDS"]
+__all__ = ["GYM_IDS", "EnvConfigError", "RewardConfig", "load_model", "make", "task_class"]

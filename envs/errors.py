@@ -7,7 +7,7 @@ from collections.abc import Iterable
 
 
 class EnvConfigError(ValueError):
-    """A reward, model or task configuration that cannot be used; the message says how to fix it."""
+    """A reward, model or task configuration that cannot be used; the message says the fix."""
 
 
 def nearest(value: object, valid: Iterable[str]) -> str:

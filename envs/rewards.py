@@ -1,4 +1,6 @@
-"""The paper's reward (eq. 1): r = w_bonus * f_bonus - w_distance * f_distance - w_effort * f_effort.
+"""The paper's reward (eq. 1):
+
+    r = w_bonus * f_bonus - w_distance * f_distance - w_effort * f_effort
 
 Every function here is vectorised over a batch of simulations (leading axis n), so the single env
 and the batched VecEnv share one implementation. Effort models keep state between steps (the
@@ -75,7 +77,7 @@ class RewardConfig:
 
 
 def distance_term(d: np.ndarray, kind: str) -> np.ndarray:
-    """f_distance for distances d (m): absolute d, squared d^2, exponential (1 - e^{-10 d}) / 10."""
+    """f_distance of distances d (m): absolute d, squared d^2, exponential (1 - e^-10d) / 10."""
     if kind == "absolute":
         return d
     if kind == "squared":

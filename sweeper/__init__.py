@@ -7,6 +7,19 @@ from sweeper.results import by_config, trials
 from sweeper.spec import SweepSpec, load_spec, parse_spec
 from sweeper.store import load_study, open_storage
 
-__all__ = ["submit", "resume", "load_spec", "parse_spec", "expand", "SweepSpec", "TrialConfig",
-           "trials", "by_config", "load_study", "open_storage", "SweeperError", "SpecError",
-           "StoreError"]
+__all__ = [
+    "SpecError",
+    "StoreError",
+    "SweepSpec",
+    "SweeperError",
+    "TrialConfig",
+    "by_config",
+    "expand",
+    "load_spec",
+    "load_study",
+    "open_storage",
+    "parse_spec",
+    "resume",
+    "submit",
+    "trials",
+]

@@ -66,24 +66,35 @@ class GuidelineTuner:
         if len(history) < k:
             failed = self._round_trials(len(history))
             reasons = {t.user_attrs.get("fail_reason", "") for t in failed}
-            decision = Decision(k, "stop", f"round {len(history)} produced no completed "
-                                f"training ({'; '.join(sorted(reasons))})")
+            decision = Decision(
+                k,
+                "stop",
+                f"round {len(history)} produced no completed "
+                f"training ({'; '.join(sorted(reasons))})",
+            )
         elif trained + len(self.spec.seeds) > self.budget and k > 0:
-            decision = decide(self.spec.task, self.metric, history, self.params,
-                              [r.reward for r in history])
+            decision = decide(
+                self.spec.task, self.metric, history, self.params, [r.reward for r in history]
+            )
             if decision.guideline != "stop":
                 from sweeper.guideline import best_round
 
-                decision = Decision(k, "stop", f"budget of {self.budget} trainings spent",
-                                    decision.evidence, best=best_round(history, self.metric,
-                                                                       self.params))
+                decision = Decision(
+                    k,
+                    "stop",
+                    f"budget of {self.budget} trainings spent",
+                    decision.evidence,
+                    best=best_round(history, self.metric, self.params),
+                )
         elif k == 0 and self.spec.guideline.start is not None:
             start = trial_for(self.spec, self.spec.guideline.start, 0).reward
-            decision = Decision(0, "start", "the start configuration given in the spec",
-                                reward=start)
+            decision = Decision(
+                0, "start", "the start configuration given in the spec", reward=start
+            )
         else:
-            decision = decide(self.spec.task, self.metric, history, self.params,
-                              [r.reward for r in history])
+            decision = decide(
+                self.spec.task, self.metric, history, self.params, [r.reward for r in history]
+            )
         self.study.set_user_attr("decisions", [*decisions, decision.to_dict()])
         if decision.guideline == "stop":
             return False
@@ -93,6 +104,7 @@ class GuidelineTuner:
 
 def round_of(trials: list[optuna.trial.FrozenTrial], total_timesteps: int) -> Round:
     """A round's results averaged over its seeds."""
+
     def mean_of(key: str) -> dict[str, float]:
         values: dict[str, list[float]] = defaultdict(list)
         for t in trials:
@@ -106,9 +118,13 @@ def round_of(trials: list[optuna.trial.FrozenTrial], total_timesteps: int) -> Ro
         for step, v in t.intermediate_values.items():
             steps[int(step)].append(v)
     curve = [(s, float(np.mean(v))) for s, v in sorted(steps.items())]
-    return Round(reward=trials[0].user_attrs["reward"], metrics=mean_of("metrics"),
-                 diagnostics=mean_of("diagnostics"), curve=curve,
-                 total_timesteps=total_timesteps)
+    return Round(
+        reward=trials[0].user_attrs["reward"],
+        metrics=mean_of("metrics"),
+        diagnostics=mean_of("diagnostics"),
+        curve=curve,
+        total_timesteps=total_timesteps,
+    )
 
 
 __all__ = ["GuidelineTuner", "start_config"]

@@ -19,8 +19,11 @@ from sweeper.guideline import story
 from sweeper.spec import load_spec, parse_spec
 from sweeper.store import counts, load_study, open_storage, redact
 
-app = typer.Typer(add_completion=False, no_args_is_help=True,
-                  help="Reward-design sweeps for biomechanical user models.")
+app = typer.Typer(
+    add_completion=False,
+    no_args_is_help=True,
+    help="Reward-design sweeps for biomechanical user models.",
+)
 console = Console()
 err = Console(stderr=True)
 DEFAULT_STORAGE = "sqlite:///sweeps.db"
@@ -41,8 +44,11 @@ def _progress_printer() -> driver.Progress:
         last.clear()
         last.update(p)
         eta = f"{p['eta_s'] / 60:.1f} min" if p["eta_s"] is not None else "?"
-        console.print(f"done {p['done']}  running {p['running']}  failed {p['failed']}  "
-                      f"pruned {p['pruned']}  left {p['left']}  ETA {eta}", highlight=False)
+        console.print(
+            f"done {p['done']}  running {p['running']}  failed {p['failed']}  "
+            f"pruned {p['pruned']}  left {p['left']}  ETA {eta}",
+            highlight=False,
+        )
 
     return show
 
@@ -64,7 +70,9 @@ def submit(
     file: str,
     address: str = typer.Option(None, help="Ray cluster address HOST:PORT (default: local)."),
     storage: str = typer.Option(None, help="Storage URL (default: the spec's storage)."),
-    max_parallel: int = typer.Option(None, help="Trials at once (default: CPUs / cpus per trial)."),
+    max_parallel: int = typer.Option(
+        None, help="Trials at once (default: CPUs / cpus per trial)."
+    ),
     extend: bool = typer.Option(False, help="Add new grid points or seeds to an existing study."),
 ) -> None:
     """Run every trial of a sweep file and record it in the study."""
@@ -100,7 +108,9 @@ def resume(
 def autotune(
     task: str = typer.Option(..., "--task", help="pointing, tracking, choice_reaction, ..."),
     model: str = typer.Option("arm", "--model"),
-    budget: int = typer.Option(None, "--budget", help="Most trainings to spend (default 10 rounds)."),
+    budget: int = typer.Option(
+        None, "--budget", help="Most trainings to spend (default 10 rounds)."
+    ),
     storage: str = StorageOpt,
     study: str = typer.Option(None, "--study", help="Study name (default autotune_TASK_MODEL)."),
     seeds: int = typer.Option(1, "--seeds", help="Seeds per round, trained in parallel."),
@@ -108,10 +118,20 @@ def autotune(
     address: str = typer.Option(None, help="Ray cluster address HOST:PORT."),
 ) -> None:
     """Tune the reward with the paper's guidelines G1-G5 until the task succeeds."""
-    data = {"study": study or f"autotune_{task}_{model}", "task": task, "model": model,
-            "search": "guideline", "budget": budget, "seeds": seeds,
-            "train": {"total_timesteps": steps, "eval_every": max(steps // 10, 2048),
-                      "checkpoint_every": max(steps // 5, 1)}, "storage": storage}
+    data = {
+        "study": study or f"autotune_{task}_{model}",
+        "task": task,
+        "model": model,
+        "search": "guideline",
+        "budget": budget,
+        "seeds": seeds,
+        "train": {
+            "total_timesteps": steps,
+            "eval_every": max(steps // 10, 2048),
+            "checkpoint_every": max(steps // 5, 1),
+        },
+        "storage": storage,
+    }
     try:
         spec = parse_spec(data, "sweeper autotune")
         driver.submit(spec, storage, address, None, False, _progress_printer())
@@ -156,12 +176,16 @@ def status(study: str = typer.Argument(None), storage: str = StorageOpt) -> None
         for name in names:
             s, spec = load_study(name, store)
             c = {k: v for k, v in counts(s).items() if v}
-            best = max((t.value for t in s.get_trials(deepcopy=False) if t.value is not None),
-                       default=None)
-            console.print(f"{name} ({spec.task}, {spec.search}): "
-                          + ", ".join(f"{k} {v}" for k, v in c.items())
-                          + (f"; best {spec.objective_metric} {best:.3f}" if best is not None else ""),
-                          highlight=False)
+            best = max(
+                (t.value for t in s.get_trials(deepcopy=False) if t.value is not None),
+                default=None,
+            )
+            console.print(
+                f"{name} ({spec.task}, {spec.search}): "
+                + ", ".join(f"{k} {v}" for k, v in c.items())
+                + (f"; best {spec.objective_metric} {best:.3f}" if best is not None else ""),
+                highlight=False,
+            )
     except SweeperError as exc:
         _fail(exc)
 
@@ -172,7 +196,7 @@ def results_cmd(
     storage: str = StorageOpt,
     by_config: bool = typer.Option(False, "--by-config", help="Mean ± SEM over seeds."),
     format: str = typer.Option("table", "--format", help="table, csv or json."),
-    where: str = typer.Option(None, "--where", help="Filter, e.g. \"success_rate > 0.5\"."),
+    where: str = typer.Option(None, "--where", help='Filter, e.g. "success_rate > 0.5".'),
 ) -> None:
     """Trials (or configs) of a study with their metrics."""
     if format not in ("table", "csv", "json"):
@@ -187,17 +211,31 @@ def results_cmd(
         if format == "json":
             sys.stdout.write(json.dumps({"study": study, "configs": rows}) + "\n")
             return
-        flat = [{**r["params"], "config_id": r["config_id"], "n_seeds": r["n_seeds"],
-                 **{k: f"{v['mean']:.3f} ± {v['sem']:.3f}" for k, v in r["metrics"].items()}}
-                for r in rows]
+        flat = [
+            {
+                **r["params"],
+                "config_id": r["config_id"],
+                "n_seeds": r["n_seeds"],
+                **{k: f"{v['mean']:.3f} ± {v['sem']:.3f}" for k, v in r["metrics"].items()},
+            }
+            for r in rows
+        ]
     else:
         if format == "json":
             keep = ("number", "state", "config_id", "seed", "params", "metrics", "diagnostics")
             out = [{k: r[k] for k in keep} for r in records]
             sys.stdout.write(json.dumps({"study": study, "trials": out}) + "\n")
             return
-        flat = [{"number": r["number"], "state": r["state"], "seed": r["seed"], **r["params"],
-                 **{k: round(v, 3) for k, v in r["metrics"].items()}} for r in records]
+        flat = [
+            {
+                "number": r["number"],
+                "state": r["state"],
+                "seed": r["seed"],
+                **r["params"],
+                **{k: round(v, 3) for k, v in r["metrics"].items()},
+            }
+            for r in records
+        ]
     _print_rows(flat, format, f"{study}: {spec.task}")
 
 

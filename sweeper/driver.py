@@ -7,6 +7,7 @@ checkpoint.
 
 from __future__ import annotations
 
+import math
 import os
 import time
 from collections.abc import Callable
@@ -21,7 +22,13 @@ from sweeper.errors import SpecError, StoreError
 from sweeper.expand import expand, trial_for
 from sweeper.spec import SweepSpec
 from sweeper.store import (
-    counts, create_study, distributions, enqueue, load_study, open_storage, save_spec,
+    counts,
+    create_study,
+    distributions,
+    enqueue,
+    load_study,
+    open_storage,
+    save_spec,
     study_exists,
 )
 
@@ -35,7 +42,12 @@ def trial_dir(spec: SweepSpec, config_id: str, seed: int) -> Path:
 
 @ray.remote(max_retries=RAY_MAX_RETRIES)
 def _run_remote(
-    spec_dict: dict, reward: dict, seed: int, directory: str, storage_url: str, trial_id: int,
+    spec_dict: dict,
+    reward: dict,
+    seed: int,
+    directory: str,
+    storage_url: str,
+    trial_id: int,
 ) -> dict[str, Any]:
     """A trial in a Ray worker. Returns a result, or {'state': 'fail'|'pruned', 'reason'}."""
     from sweeper.spec import parse_spec
@@ -157,19 +169,32 @@ class Driver:
         ref = _run_remote.options(
             num_cpus=self.spec.resources.cpus, num_gpus=self.spec.resources.gpus
         ).remote(
-            self.spec.model_dump(mode="json"), config.reward, seed, str(directory),
-            self.storage_url, trial._trial_id,
+            self.spec.model_dump(mode="json"),
+            config.reward,
+            seed,
+            str(directory),
+            self.storage_url,
+            trial._trial_id,
         )
         self.in_flight[ref] = trial
 
     def _tell(self, trial: optuna.trial.Trial, result: dict[str, Any]) -> None:
         state = result.get("state")
         if state == "complete":
-            for field in ("metrics", "diagnostics", "applied_weights", "steps", "wall_s", "cpu_s",
-                          "node", "artifacts", "resumed_from"):
+            for field in (
+                "metrics",
+                "diagnostics",
+                "applied_weights",
+                "steps",
+                "wall_s",
+                "cpu_s",
+                "node",
+                "artifacts",
+                "resumed_from",
+            ):
                 trial.set_user_attr(field, result[field])
             for step, value in result["curve"]:
-                if value == value:  # NaN-free points only
+                if not math.isnan(value):
                     trial.report(value, int(step))
             self.study.tell(trial, result["objective"])
         elif state == "pruned":
@@ -189,8 +214,16 @@ class Driver:
         if self.spec.search in ("random", "tpe"):
             left = max(left, (self.spec.budget or 0) - c["complete"] - c["pruned"])
         eta = elapsed / done_now * left if done_now else None
-        self.progress({"done": c["complete"], "running": len(self.in_flight), "failed": c["fail"],
-                       "pruned": c["pruned"], "left": left, "eta_s": eta})
+        self.progress(
+            {
+                "done": c["complete"],
+                "running": len(self.in_flight),
+                "failed": c["fail"],
+                "pruned": c["pruned"],
+                "left": left,
+                "eta_s": eta,
+            }
+        )
 
     def parallel_limit(self) -> int:
         cpus = ray.available_resources().get("CPU", 1)
@@ -255,13 +288,23 @@ def start_ray(address: str | None, spec: SweepSpec) -> bool:
     Returns False when Ray was already initialised by the caller (who then stops it)."""
     if ray.is_initialized():
         return False
-    env = {"env_vars": {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
-                        "PYTHONPATH": os.pathsep.join([os.getcwd(), os.environ.get("PYTHONPATH", "")])}}
+    env = {
+        "env_vars": {
+            "OMP_NUM_THREADS": "1",
+            "MKL_NUM_THREADS": "1",
+            "PYTHONPATH": os.pathsep.join([os.getcwd(), os.environ.get("PYTHONPATH", "")]),
+        }
+    }
     if address:
         ray.init(address=address, runtime_env=env, log_to_driver=False)
     else:
-        ray.init(address="local", num_cpus=os.cpu_count(), include_dashboard=False, runtime_env=env,
-                 log_to_driver=False)
+        ray.init(
+            address="local",
+            num_cpus=os.cpu_count(),
+            include_dashboard=False,
+            runtime_env=env,
+            log_to_driver=False,
+        )
     return True
 
 
@@ -304,9 +347,15 @@ def resume(
     return _run(study, spec, storage_url, address, max_parallel, progress)
 
 
-def _run(study: optuna.Study, spec: SweepSpec, url: str, address: str | None,
-         max_parallel: int | None, progress: Progress | None,
-         stop_at: float | None = None) -> dict[str, int]:
+def _run(
+    study: optuna.Study,
+    spec: SweepSpec,
+    url: str,
+    address: str | None,
+    max_parallel: int | None,
+    progress: Progress | None,
+    stop_at: float | None = None,
+) -> dict[str, int]:
     driver = Driver(study, spec, url, max_parallel, progress, stop_at)
     driver.recover()
     started = start_ray(address, spec)
@@ -317,4 +366,4 @@ def _run(study: optuna.Study, spec: SweepSpec, url: str, address: str | None,
             ray.shutdown()
 
 
-__all__ = ["submit", "resume", "StoreError"]
+__all__ = ["StoreError", "resume", "submit"]

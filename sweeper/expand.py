@@ -10,7 +10,13 @@ from typing import Any
 
 from sweeper.spec import SweepSpec, axis_values
 
-REWARD_FIELDS = ("bonus_weight", "distance_kind", "distance_weight", "effort_model", "effort_weight")
+REWARD_FIELDS = (
+    "bonus_weight",
+    "distance_kind",
+    "distance_weight",
+    "effort_model",
+    "effort_weight",
+)
 
 
 @dataclass(frozen=True)

@@ -87,10 +87,20 @@ class Round:
 
 def start_config(task: str, params: GuidelineParams) -> dict[str, Any]:
     """G1, G2, G4: exponential distance (w = 1) + bonus, no effort; G3: bonus by bonus kind."""
-    bonus = params.bonus_per_step if BONUS_KIND.get(task, ONE_SHOT) == PER_STEP else params.bonus_one_shot
-    return canonical_reward({"bonus_weight": bonus, "distance_kind": "exponential",
-                             "distance_weight": 1.0, "effort_model": "zero",
-                             "effort_weight": 0.0})
+    bonus = (
+        params.bonus_per_step
+        if BONUS_KIND.get(task, ONE_SHOT) == PER_STEP
+        else params.bonus_one_shot
+    )
+    return canonical_reward(
+        {
+            "bonus_weight": bonus,
+            "distance_kind": "exponential",
+            "distance_weight": 1.0,
+            "effort_model": "zero",
+            "effort_weight": 0.0,
+        }
+    )
 
 
 def steps_to_plateau(curve: list[tuple[int, float]], tolerance: float) -> int | None:
@@ -116,21 +126,32 @@ def unstable(r: Round, p: GuidelineParams) -> dict[str, float]:
     return evidence
 
 
-def decide(task: str, metric: str, history: list[Round], params: GuidelineParams,
-           tried: list[dict[str, Any]]) -> Decision:
+def decide(
+    task: str,
+    metric: str,
+    history: list[Round],
+    params: GuidelineParams,
+    tried: list[dict[str, Any]],
+) -> Decision:
     """The next decision after the last round of `history` (the first when it is empty)."""
     n = len(history)
     if n == 0:
-        return Decision(0, "start", "distance (exponential, w=1) + task bonus, no effort "
-                        "(G1, G2, G4); bonus weight by bonus kind (G3)",
-                        reward=start_config(task, params))
+        return Decision(
+            0,
+            "start",
+            "distance (exponential, w=1) + task bonus, no effort "
+            "(G1, G2, G4); bonus weight by bonus kind (G3)",
+            reward=start_config(task, params),
+        )
     r = history[-1]
     p = params
     reward = dict(r.reward)
     value = r.metrics.get(metric, 0.0)
     d = r.diagnostics
-    evidence = {metric: value, **{k: d[k] for k in ("closest_approach", "reached_rate", "movement",
-                                                    "tremor") if k in d}}
+    evidence = {
+        metric: value,
+        **{k: d[k] for k in ("closest_approach", "reached_rate", "movement", "tremor") if k in d},
+    }
     shaky = unstable(r, p)
     one_shot = BONUS_KIND.get(task, ONE_SHOT) == ONE_SHOT
 
@@ -146,16 +167,23 @@ def decide(task: str, metric: str, history: list[Round], params: GuidelineParams
     if value >= p.success_target and not shaky:
         plateau = steps_to_plateau(r.curve, p.plateau_tolerance)
         slow = plateau is not None and plateau > p.slow_fraction * r.total_timesteps
-        if slow and one_shot and reward["bonus_weight"] > p.bonus_one_shot / p.bonus_step ** 2:
+        if slow and one_shot and reward["bonus_weight"] > p.bonus_one_shot / p.bonus_step**2:
             evidence["steps_to_plateau"] = float(plateau)
             lowered = reward["bonus_weight"] / p.bonus_step
             if canonical_reward({**reward, "bonus_weight": lowered}) not in tried:
-                return propose("G3a", f"succeeded but converged slowly: lower the bonus weight "
-                               f"to {lowered:g}", bonus_weight=lowered)
+                return propose(
+                    "G3a",
+                    f"succeeded but converged slowly: lower the bonus weight to {lowered:g}",
+                    bonus_weight=lowered,
+                )
         return finish(f"{metric} {value:.2f} >= {p.success_target} without instability")
     if reward["distance_weight"] == 0.0:
-        return propose("G1", "no guidance term: add exponential distance (w=1)",
-                       distance_kind="exponential", distance_weight=1.0)
+        return propose(
+            "G1",
+            "no guidance term: add exponential distance (w=1)",
+            distance_kind="exponential",
+            distance_weight=1.0,
+        )
     if reward["bonus_weight"] == 0.0:
         start = p.bonus_one_shot if one_shot else p.bonus_per_step
         return propose("G2", f"no task bonus: add one (w={start:g})", bonus_weight=start)
@@ -167,31 +195,49 @@ def decide(task: str, metric: str, history: list[Round], params: GuidelineParams
             lowered = reward["effort_weight"] / p.effort_step
             if lowered < p.effort_min:
                 return propose("G5", f"{what}: drop the effort term", effort_model="zero")
-            return propose("G5", f"{what}: lower the effort weight to {lowered:g}",
-                           effort_weight=lowered)
+            return propose(
+                "G5", f"{what}: lower the effort weight to {lowered:g}", effort_weight=lowered
+            )
         raised = reward["distance_weight"] * p.distance_step
-        return propose("G5", f"{what}: raise the distance weight to {raised:g}",
-                       distance_weight=raised)
+        return propose(
+            "G5", f"{what}: raise the distance weight to {raised:g}", distance_weight=raised
+        )
     if shaky:
         evidence.update(shaky)
         if reward["effort_model"] == "zero":
-            return propose("G4", f"instability ({', '.join(shaky)}): add DC effort "
-                           f"(w={p.effort_start:g})", effort_model="dc",
-                           effort_weight=p.effort_start)
+            return propose(
+                "G4",
+                f"instability ({', '.join(shaky)}): add DC effort (w={p.effort_start:g})",
+                effort_model="dc",
+                effort_weight=p.effort_start,
+            )
         raised = reward["effort_weight"] * p.effort_step
-        return propose("G5", f"instability ({', '.join(shaky)}): raise the effort weight to "
-                       f"{raised:g}", effort_weight=raised)
+        return propose(
+            "G5",
+            f"instability ({', '.join(shaky)}): raise the effort weight to {raised:g}",
+            effort_weight=raised,
+        )
     if one_shot and d.get("reached_rate", 0.0) >= p.reached_rate:
         raised = reward["bonus_weight"] * p.bonus_step
-        return propose("G3a", f"reaches the target but does not complete the trial: raise the "
-                       f"bonus weight to {raised:g}", bonus_weight=raised)
+        return propose(
+            "G3a",
+            f"reaches the target but does not complete the trial: raise the "
+            f"bonus weight to {raised:g}",
+            bonus_weight=raised,
+        )
     if not one_shot:
         lowered = reward["bonus_weight"] / p.bonus_step
-        return propose("G3b", f"per-step bonus and inaccurate tracking: keep the bonus low "
-                       f"({lowered:g})", bonus_weight=lowered)
+        return propose(
+            "G3b",
+            f"per-step bonus and inaccurate tracking: keep the bonus low ({lowered:g})",
+            bonus_weight=lowered,
+        )
     raised = reward["distance_weight"] * p.distance_step
-    return propose("G5", f"approaches without reaching: raise the distance weight to {raised:g}",
-                   distance_weight=raised)
+    return propose(
+        "G5",
+        f"approaches without reaching: raise the distance weight to {raised:g}",
+        distance_weight=raised,
+    )
 
 
 def best_round(history: list[Round], metric: str, p: GuidelineParams) -> dict[str, Any]:
@@ -210,10 +256,15 @@ def story(decisions: list[dict[str, Any]], metric: str) -> str:
         lines.append(head + (f"\n    because {seen}" if seen else ""))
         if d["reward"]:
             r = d["reward"]
-            effort = (f"{r['effort_model']} x {r['effort_weight']:g}"
-                      if r["effort_model"] != "zero" else "none")
-            lines.append(f"    -> train bonus {r['bonus_weight']:g}, distance {r['distance_kind']} "
-                         f"x {r['distance_weight']:g}, effort {effort}")
+            effort = (
+                f"{r['effort_model']} x {r['effort_weight']:g}"
+                if r["effort_model"] != "zero"
+                else "none"
+            )
+            lines.append(
+                f"    -> train bonus {r['bonus_weight']:g}, distance {r['distance_kind']} "
+                f"x {r['distance_weight']:g}, effort {effort}"
+            )
         if d.get("best"):
             lines.append(f"    best: {d['best']}")
     return "\n".join(lines)

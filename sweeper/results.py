@@ -12,10 +12,34 @@ import optuna
 from sweeper.errors import SweeperError
 from sweeper.store import trial_record
 
-ALLOWED = (ast.Expression, ast.BoolOp, ast.And, ast.Or, ast.UnaryOp, ast.Not, ast.USub,
-           ast.Compare, ast.Eq, ast.NotEq, ast.Lt, ast.LtE, ast.Gt, ast.GtE, ast.In, ast.NotIn,
-           ast.Name, ast.Load, ast.Constant, ast.BinOp, ast.Add, ast.Sub, ast.Mult, ast.Div,
-           ast.List, ast.Tuple)
+ALLOWED = (
+    ast.Expression,
+    ast.BoolOp,
+    ast.And,
+    ast.Or,
+    ast.UnaryOp,
+    ast.Not,
+    ast.USub,
+    ast.Compare,
+    ast.Eq,
+    ast.NotEq,
+    ast.Lt,
+    ast.LtE,
+    ast.Gt,
+    ast.GtE,
+    ast.In,
+    ast.NotIn,
+    ast.Name,
+    ast.Load,
+    ast.Constant,
+    ast.BinOp,
+    ast.Add,
+    ast.Sub,
+    ast.Mult,
+    ast.Div,
+    ast.List,
+    ast.Tuple,
+)
 
 
 def compile_where(expr: str) -> Any:
@@ -32,10 +56,15 @@ def compile_where(expr: str) -> Any:
 
 
 def matches(code: Any, expr: str, record: dict[str, Any]) -> bool:
-    names = {**record.get("diagnostics", {}), **record.get("metrics", {}),
-             **record["params"], "seed": record.get("seed"), "state": record.get("state")}
+    names = {
+        **record.get("diagnostics", {}),
+        **record.get("metrics", {}),
+        **record["params"],
+        "seed": record.get("seed"),
+        "state": record.get("state"),
+    }
     try:
-        return bool(eval(code, {"__builtins__": {}}, names))  # noqa: S307 (checked AST)
+        return bool(eval(code, {"__builtins__": {}}, names))
     except NameError as exc:
         raise SweeperError(f"--where {expr!r}: {exc}; names: {', '.join(sorted(names))}") from None
     except TypeError:
@@ -68,10 +97,12 @@ def by_config(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
     configs = []
     for cid, rows in groups.items():
         names = [k for k in rows[0]["metrics"] if all(k in r["metrics"] for r in rows)]
-        configs.append({
-            "config_id": cid,
-            "params": rows[0]["params"],
-            "n_seeds": len(rows),
-            "metrics": {k: mean_sem([r["metrics"][k] for r in rows]) for k in names},
-        })
+        configs.append(
+            {
+                "config_id": cid,
+                "params": rows[0]["params"],
+                "n_seeds": len(rows),
+                "metrics": {k: mean_sem([r["metrics"][k] for r in rows]) for k in names},
+            }
+        )
     return configs

@@ -11,7 +11,14 @@ from pathlib import Path
 from typing import Any, Literal, Union
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 
 from envs.errors import nearest
 from envs.rewards import DISTANCE_KINDS, EFFORT_MODELS
@@ -19,8 +26,11 @@ from sweeper.errors import SpecError
 
 BUILTIN_TASKS = ("pointing", "tracking", "choice_reaction")
 BUILTIN_MODELS = ("arm", "mobl26")
-MAIN_METRIC = {"pointing": "success_rate", "tracking": "time_inside",
-               "choice_reaction": "success_rate"}
+MAIN_METRIC = {
+    "pointing": "success_rate",
+    "tracking": "time_inside",
+    "choice_reaction": "success_rate",
+}
 WEIGHT_FIELDS = ("bonus_weight", "distance_weight", "effort_weight")
 NAME_FIELDS = {"distance_kind": DISTANCE_KINDS, "effort_model": EFFORT_MODELS}
 
@@ -42,7 +52,7 @@ class Choice(Strict):
 
 
 Distribution = Union[LogUniform, Uniform, Choice]
-Axis = Union[float, str, list[Union[float, str]], Distribution]
+Axis = Union[float, str, list[float | str], Distribution]
 
 
 class RewardSpace(Strict):
@@ -123,10 +133,10 @@ class SweepSpec(Strict):
 
     study: str = Field(min_length=1, pattern=r"^[A-Za-z0-9_.\-]+$")
     task: str = "pointing"
-    model: Union[str, dict[str, Any]] = "arm"
+    model: str | dict[str, Any] = "arm"
     task_kwargs: dict[str, Any] = Field(default_factory=dict)
     reward: RewardSpace = Field(default_factory=RewardSpace)
-    seeds: Union[list[int], int] = Field(default_factory=lambda: [0])
+    seeds: list[int] | int = Field(default_factory=lambda: [0])
     train: TrainSpec = Field(default_factory=TrainSpec)
     evaluation: EvaluationSpec = Field(default_factory=EvaluationSpec)
     objective: str | None = None
@@ -174,7 +184,8 @@ class SweepSpec(Strict):
     def _model(cls, v: str | dict) -> str | dict:
         if isinstance(v, str) and v not in BUILTIN_MODELS:
             raise ValueError(
-                f"model: {v!r} is not one of {', '.join(BUILTIN_MODELS)}{nearest(v, BUILTIN_MODELS)}"
+                f"model: {v!r} is not one of {', '.join(BUILTIN_MODELS)}"
+                f"{nearest(v, BUILTIN_MODELS)}"
                 " (or give {xml: path, end_effector: site})"
             )
         if isinstance(v, dict) and not {"xml", "end_effector"} <= set(v):
@@ -183,7 +194,9 @@ class SweepSpec(Strict):
 
     @model_validator(mode="after")
     def _search(self) -> SweepSpec:
-        distributions = [f for f in RewardSpace.model_fields if is_distribution(getattr(self.reward, f))]
+        distributions = [
+            f for f in RewardSpace.model_fields if is_distribution(getattr(self.reward, f))
+        ]
         if self.search == "grid" and distributions:
             raise ValueError(
                 f"reward.{distributions[0]}: a distribution needs search: random or tpe "
@@ -247,7 +260,9 @@ def _format(path: str, text: str, error: dict) -> str:
             if parent is None:
                 break
         valid = list(parent.model_fields) if parent else []
-        return f"{where}: unknown field {field!r}; valid: {', '.join(valid)}{nearest(loc[-1], valid)}"
+        return (
+            f"{where}: unknown field {field!r}; valid: {', '.join(valid)}{nearest(loc[-1], valid)}"
+        )
     value = error.get("input")
     if message.startswith(("reward.", "task:", "model:", "seeds:", "budget:")):
         return f"{where}: {message}"

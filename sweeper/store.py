@@ -74,8 +74,11 @@ def study_exists(storage: optuna.storages.BaseStorage, name: str) -> bool:
 
 def create_study(spec: SweepSpec, storage: optuna.storages.BaseStorage) -> optuna.Study:
     study = optuna.create_study(
-        study_name=spec.study, storage=storage, direction="maximize",
-        sampler=sampler_for(spec), pruner=pruner_for(spec),
+        study_name=spec.study,
+        storage=storage,
+        direction="maximize",
+        sampler=sampler_for(spec),
+        pruner=pruner_for(spec),
     )
     save_spec(study, spec)
     return study
@@ -107,7 +110,9 @@ def distributions(spec: SweepSpec) -> dict[str, BaseDistribution]:
     """The distributions of a trial's params; the same for every trial of a study."""
     if spec.search in ("grid", "guideline"):
         dists: dict[str, BaseDistribution] = {
-            "bonus_weight": WIDE, "distance_weight": WIDE, "effort_weight": WIDE,
+            "bonus_weight": WIDE,
+            "distance_weight": WIDE,
+            "effort_weight": WIDE,
             "distance_kind": CategoricalDistribution(DISTANCE_KINDS),
             "effort_model": CategoricalDistribution(EFFORT_MODELS),
         }
@@ -130,8 +135,9 @@ def distributions(spec: SweepSpec) -> dict[str, BaseDistribution]:
     return dists
 
 
-def enqueue(study: optuna.Study, trials: list[TrialConfig], again: bool = False,
-            **attrs: Any) -> int:
+def enqueue(
+    study: optuna.Study, trials: list[TrialConfig], again: bool = False, **attrs: Any
+) -> int:
     """Enqueue trials not yet in the study (skip-if-exists); returns how many were added.
 
     `attrs` are extra user attributes of the new trials (the guideline tuner's round)."""

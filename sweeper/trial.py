@@ -30,8 +30,13 @@ from sweeper.errors import SweeperError
 from sweeper.spec import BUILTIN_TASKS, SweepSpec
 
 ALGORITHMS = {"PPO": PPO, "SAC": SAC}
-PPO_DEFAULTS = {"n_steps": 256, "batch_size": 256, "n_epochs": 10, "learning_rate": 3e-4,
-                "policy_kwargs": {"net_arch": [64, 64]}}
+PPO_DEFAULTS = {
+    "n_steps": 256,
+    "batch_size": 256,
+    "n_epochs": 10,
+    "learning_rate": 3e-4,
+    "policy_kwargs": {"net_arch": [64, 64]},
+}
 CHECKPOINT = "checkpoint.zip"
 CURVE = "curve.json"
 
@@ -201,22 +206,36 @@ class TrialRunner:
             kwargs = dict(PPO_DEFAULTS) if spec.train.algorithm == "PPO" else {}
             kwargs.update(spec.train.hyperparameters)
             model = algorithm(
-                "MlpPolicy", venv, seed=self.seed, device=spec.train.device,
-                tensorboard_log=str(self.dir / "tb"), verbose=0, **kwargs,
+                "MlpPolicy",
+                venv,
+                seed=self.seed,
+                device=spec.train.device,
+                tensorboard_log=str(self.dir / "tb"),
+                verbose=0,
+                **kwargs,
             )
         remaining = spec.train.total_timesteps - self.start_steps
         try:
             if remaining > 0:
-                model.learn(remaining, callback=TrialCallback(self), reset_num_timesteps=False,
-                            tb_log_name="train")
+                model.learn(
+                    remaining,
+                    callback=TrialCallback(self),
+                    reset_num_timesteps=False,
+                    tb_log_name="train",
+                )
         except ValueError as exc:  # torch distributions reject NaN parameters
             if "nan" in str(exc).lower():
                 raise TrialFailed(f"training diverged: NaN in the policy ({exc})") from exc
             raise
         model.save(self.dir / "final_model.zip")
         self.save_checkpoint(model)
-        final = evaluate(model, self.eval_env, spec.evaluation.episodes, spec.evaluation.seed,
-                         spec.evaluation.deterministic)
+        final = evaluate(
+            model,
+            self.eval_env,
+            spec.evaluation.episodes,
+            spec.evaluation.seed,
+            spec.evaluation.deterministic,
+        )
         check_weights(final["applied_weights"], self.reward, "the evaluation env")
         (self.dir / "evaluation.json").write_text(json.dumps(final["episodes"], default=float))
         objective = final["metrics"].get(spec.objective_metric)
@@ -246,7 +265,10 @@ class TrialRunner:
 
 
 def run_trial(
-    spec: SweepSpec, reward: dict[str, Any], seed: int, trial_dir: Path,
+    spec: SweepSpec,
+    reward: dict[str, Any],
+    seed: int,
+    trial_dir: Path,
     report: Reporter | None = None,
 ) -> dict[str, Any]:
     """Train and evaluate one trial; returns its result record."""

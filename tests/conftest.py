@@ -28,20 +28,38 @@ artifacts: {artifacts}
 """
 
 
-def write_spec(tmp_path: Path, study="tiny", task="pointing", seeds=1, steps=1024,
-               checkpoint=1024, extra="") -> Path:
+def write_spec(
+    tmp_path: Path, study="tiny", task="pointing", seeds=1, steps=1024, checkpoint=1024, extra=""
+) -> Path:
     path = tmp_path / f"{study}.yaml"
-    path.write_text(TINY.format(study=study, task=task, seeds=seeds, steps=steps,
-                                checkpoint=checkpoint, artifacts=tmp_path / "runs") + extra)
+    path.write_text(
+        TINY.format(
+            study=study,
+            task=task,
+            seeds=seeds,
+            steps=steps,
+            checkpoint=checkpoint,
+            artifacts=tmp_path / "runs",
+        )
+        + extra
+    )
     return path
 
 
 def run_cli(*args, cwd=None, check=False, timeout=600):
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    proc = subprocess.run([*SWEEPER, *map(str, args)], cwd=cwd or ROOT, env=env,
-                          capture_output=True, text=True, timeout=timeout)
+    proc = subprocess.run(
+        [*SWEEPER, *map(str, args)],
+        cwd=cwd or ROOT,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
     if check and proc.returncode != 0:
-        raise AssertionError(f"sweeper {args} failed ({proc.returncode}):\n{proc.stdout}\n{proc.stderr}")
+        raise AssertionError(
+            f"sweeper {args} failed ({proc.returncode}):\n{proc.stdout}\n{proc.stderr}"
+        )
     return proc
 
 
@@ -57,9 +75,19 @@ def ray_cluster(tmp_path_factory):
     ray_bin = Path(sys.executable).parent / "ray"
     port = free_port()
     subprocess.run(
-        [str(ray_bin), "start", "--head", f"--port={port}", "--num-cpus=2",
-         "--include-dashboard=false", "--node-ip-address=127.0.0.1", "--disable-usage-stats"],
-        check=True, capture_output=True, env={**os.environ, "PYTHONPATH": str(ROOT)},
+        [
+            str(ray_bin),
+            "start",
+            "--head",
+            f"--port={port}",
+            "--num-cpus=2",
+            "--include-dashboard=false",
+            "--node-ip-address=127.0.0.1",
+            "--disable-usage-stats",
+        ],
+        check=True,
+        capture_output=True,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
     )
     yield f"127.0.0.1:{port}"
     subprocess.run([str(ray_bin), "stop", "--force"], capture_output=True)

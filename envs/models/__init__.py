@@ -67,7 +67,9 @@ def user_model(xml: str | Path, end_effector: str, **extra: Any) -> ArmModel:
     """A user's MJCF model; fails clearly when the file, the site or muscles are missing."""
     path = Path(xml)
     if not path.is_file():
-        raise EnvConfigError(f"model xml {str(path)!r} does not exist; give a path to an MJCF file")
+        raise EnvConfigError(
+            f"model xml {str(path)!r} does not exist; give a path to an MJCF file"
+        )
     try:
         spec = mujoco.MjSpec.from_file(str(path))
         compiled = spec.compile()
@@ -115,7 +117,8 @@ def load_model(model: str | dict | ArmModel) -> ArmModel:
         missing = {"xml", "end_effector"} - set(model)
         if missing:
             raise EnvConfigError(
-                f"a user model needs keys xml and end_effector; missing: {', '.join(sorted(missing))}"
+                "a user model needs keys xml and end_effector; missing: "
+                f"{', '.join(sorted(missing))}"
             )
         return user_model(**model)
     if model not in BUILTIN:

@@ -17,9 +17,32 @@ import numpy as np
 from envs.errors import EnvConfigError
 
 MOBL26_MUSCLES = (
-    "DELT1", "DELT2", "DELT3", "SUPSP", "INFSP", "SUBSC", "TMIN", "TMAJ", "PECM1", "PECM2",
-    "PECM3", "LAT1", "LAT2", "LAT3", "CORB", "TRIlong", "TRIlat", "TRImed", "ANC", "SUP",
-    "BIClong", "BICshort", "BRA", "BRD", "PT", "PQ",
+    "DELT1",
+    "DELT2",
+    "DELT3",
+    "SUPSP",
+    "INFSP",
+    "SUBSC",
+    "TMIN",
+    "TMAJ",
+    "PECM1",
+    "PECM2",
+    "PECM3",
+    "LAT1",
+    "LAT2",
+    "LAT3",
+    "CORB",
+    "TRIlong",
+    "TRIlat",
+    "TRImed",
+    "ANC",
+    "SUP",
+    "BIClong",
+    "BICshort",
+    "BRA",
+    "BRD",
+    "PT",
+    "PQ",
 )
 MOBL_DOF = ("elv_angle_r", "shoulder_elv_r", "shoulder_rot_r", "elbow_flexion_r", "pro_sup_r")
 LAST_KEPT_JOINT = "pro_sup_r"  # joints after it in MyoArm's tree are wrist and fingers
@@ -52,14 +75,14 @@ def reduce_to_mobl26(spec: mujoco.MjSpec) -> mujoco.MjSpec:
             if tendon is not None and tendon.name not in kept_tendons:
                 spec.delete(tendon)
     names = [j.name for j in spec.joints]
-    for name in names[names.index(LAST_KEPT_JOINT) + 1:]:
+    for name in names[names.index(LAST_KEPT_JOINT) + 1 :]:
         spec.delete(spec.joint(name))
     root = spec.worldbody.first_body()
     root.quat = FACE_PLUS_X
     return spec
 
 
-def build_mobl26() -> "ArmModel":  # noqa: F821 (import cycle)
+def build_mobl26() -> ArmModel:  # noqa: F821 (import cycle)
     from envs.models import ArmModel
 
     spec = reduce_to_mobl26(_load_myoarm())

@@ -12,6 +12,13 @@ TASKS: dict[str, type[HCIEnv]] = {
 }
 
 __all__ = [
-    "TASKS", "HCIEnv", "TaskSim", "PointingEnv", "PointingSim", "TrackingEnv", "TrackingSim",
-    "ChoiceReactionEnv", "ChoiceReactionSim",
+    "TASKS",
+    "ChoiceReactionEnv",
+    "ChoiceReactionSim",
+    "HCIEnv",
+    "PointingEnv",
+    "PointingSim",
+    "TaskSim",
+    "TrackingEnv",
+    "TrackingSim",
 ]

@@ -56,8 +56,12 @@ class ChoiceReactionSim(TaskSim):
         self.button_face = np.array([[face_x, cy + dy, cz + dz] for dy, dz in offsets])
         panel = spec.worldbody.add_body(name="panel", pos=[face_x + 0.03, cy, cz])
         panel.add_geom(
-            name="panel", type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.01, 2.5 * s, 2.5 * s],
-            contype=0, conaffinity=2, rgba=[0.3, 0.3, 0.3, 1],
+            name="panel",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=[0.01, 2.5 * s, 2.5 * s],
+            contype=0,
+            conaffinity=2,
+            rgba=[0.3, 0.3, 0.3, 1],
         )
         root = _moving_root(spec, arm.end_effector)
         for k, (dy, dz) in enumerate(offsets):
@@ -66,8 +70,13 @@ class ChoiceReactionSim(TaskSim):
             )
             geom = f"button_{COLOURS[k]}"
             button.add_geom(
-                name=geom, type=mujoco.mjtGeom.mjGEOM_BOX, size=list(BUTTON_HALF),
-                contype=0, conaffinity=2, rgba=RGBA[k], solref=[0.02, 1.0],
+                name=geom,
+                type=mujoco.mjtGeom.mjGEOM_BOX,
+                size=list(BUTTON_HALF),
+                contype=0,
+                conaffinity=2,
+                rgba=RGBA[k],
+                solref=[0.02, 1.0],
             )
             for data, obj1, kind1 in (
                 ("found force", "ee_contact", mujoco.mjtObj.mjOBJ_GEOM),
@@ -76,8 +85,10 @@ class ChoiceReactionSim(TaskSim):
                 spec.add_sensor(
                     name=f"{geom}_{'tip' if kind1 == mujoco.mjtObj.mjOBJ_GEOM else 'arm'}",
                     type=mujoco.mjtSensor.mjSENS_CONTACT,
-                    objtype=kind1, objname=obj1,
-                    reftype=mujoco.mjtObj.mjOBJ_GEOM, refname=geom,
+                    objtype=kind1,
+                    objname=obj1,
+                    reftype=mujoco.mjtObj.mjOBJ_GEOM,
+                    refname=geom,
                     intprm=[_data_bits(data), 3, 1],  # data bits, reduce=netforce, num=1
                 )
 
@@ -122,8 +133,13 @@ class ChoiceReactionSim(TaskSim):
         for i in np.flatnonzero(ended) if ended.any() else ():
             wrong_n, side_n, touch_n, peak = self.counts[i]
             self.end_trial(
-                i, bool(success[i]), button=COLOURS[self.colour[i]], wrong_presses=int(wrong_n),
-                side_contacts=int(side_n), touch_steps=int(touch_n), peak_force=float(peak),
+                i,
+                bool(success[i]),
+                button=COLOURS[self.colour[i]],
+                wrong_presses=int(wrong_n),
+                side_contacts=int(side_n),
+                touch_steps=int(touch_n),
+                peak_force=float(peak),
             )
         return StepOutcome(success.astype(float), d, d, touched)
 

@@ -30,10 +30,20 @@ def success_rate(model, episodes=5, seed=12345):
 @pytest.mark.slow
 def test_ppo_learns_pointing_within_budget():
     torch.set_num_threads(1)
-    venv = BatchedVecEnv("pointing", 16, reward=RewardConfig(bonus_weight=8, distance_weight=1),
-                         seed=0)
-    model = PPO("MlpPolicy", venv, n_steps=256, batch_size=256, n_epochs=10,
-                learning_rate=3e-4, policy_kwargs={"net_arch": [64, 64]}, seed=0, verbose=0)
+    venv = BatchedVecEnv(
+        "pointing", 16, reward=RewardConfig(bonus_weight=8, distance_weight=1), seed=0
+    )
+    model = PPO(
+        "MlpPolicy",
+        venv,
+        n_steps=256,
+        batch_size=256,
+        n_epochs=10,
+        learning_rate=3e-4,
+        policy_kwargs={"net_arch": [64, 64]},
+        seed=0,
+        verbose=0,
+    )
     history = []
     while model.num_timesteps < BUDGET:
         model.learn(100_000, reset_num_timesteps=False)

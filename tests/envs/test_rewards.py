@@ -3,7 +3,15 @@ import pytest
 
 from envs.errors import EnvConfigError
 from envs.rewards import (
-    CTC_C1, CTC_C2, DC_C1, JAC_C1, JAC_C2, Effort, RewardConfig, compose, distance_term,
+    CTC_C1,
+    CTC_C2,
+    DC_C1,
+    JAC_C1,
+    JAC_C2,
+    Effort,
+    RewardConfig,
+    compose,
+    distance_term,
 )
 
 

@@ -16,7 +16,9 @@ def rollout(env, steps, seed=0, action_seed=0):
     trace = [obs]
     infos = []
     for _ in range(steps):
-        obs, reward, terminated, truncated, info = env.step(rng.uniform(0, 0.4, env.action_space.shape))
+        obs, reward, terminated, truncated, info = env.step(
+            rng.uniform(0, 0.4, env.action_space.shape)
+        )
         trace.append(obs)
         infos.append((reward, info))
         if terminated or truncated:
@@ -28,8 +30,13 @@ def rollout(env, steps, seed=0, action_seed=0):
 @pytest.mark.parametrize("kind", DISTANCE_KINDS)
 @pytest.mark.parametrize("effort", EFFORT_MODELS)
 def test_reward_is_sum_of_terms_and_weights_are_applied(task, kind, effort):
-    cfg = RewardConfig(bonus_weight=5, distance_kind=kind, distance_weight=2,
-                       effort_model=effort, effort_weight=0.5)
+    cfg = RewardConfig(
+        bonus_weight=5,
+        distance_kind=kind,
+        distance_weight=2,
+        effort_model=effort,
+        effort_weight=0.5,
+    )
     env = envs.make(task, reward=cfg)
     _, infos = rollout(env, 30)
     for reward, info in infos:
@@ -77,7 +84,9 @@ def test_pointing_dwell_success_gives_bonus_once_and_next_target():
         _, reward, *_ = env.step(np.zeros(env.action_space.shape))
         bonuses.append(reward)
     assert bonuses[:-1] == [0.0] * (sim.dwell_steps - 1) and bonuses[-1] == 8.0
-    assert sim.trials[0][0]["success"] and sim.trials[0][0]["completion_time"] == pytest.approx(0.5)
+    assert sim.trials[0][0]["success"] and sim.trials[0][0]["completion_time"] == pytest.approx(
+        0.5
+    )
     assert not np.allclose(sim.target[0], tip)  # the next target was drawn
 
 
@@ -95,9 +104,13 @@ def test_choice_reaction_press_by_force():
     s[:] = 0
     s[0, :, correct, 0] = 1
     s[0, :, correct, 3] = 10.0  # a touch without enough force
-    assert sim.update(sim.site_xpos[:, sim.ee].copy(), s.reshape(1, sim.frame_skip, -1)).bonus[0] == 0
+    assert (
+        sim.update(sim.site_xpos[:, sim.ee].copy(), s.reshape(1, sim.frame_skip, -1)).bonus[0] == 0
+    )
     s[0, -1, correct, 3] = 30.0  # force inside the window
-    assert sim.update(sim.site_xpos[:, sim.ee].copy(), s.reshape(1, sim.frame_skip, -1)).bonus[0] == 1
+    assert (
+        sim.update(sim.site_xpos[:, sim.ee].copy(), s.reshape(1, sim.frame_skip, -1)).bonus[0] == 1
+    )
 
 
 def test_choice_reaction_contact_sensor_sees_a_real_press():
@@ -169,7 +182,8 @@ def test_user_model_errors(tmp_path):
     xml.write_text(
         "<mujoco><worldbody><body><joint type='hinge'/><geom size='0.1'/><site name='tip'/>"
         "</body></worldbody><actuator><motor joint='0' /></actuator></mujoco>".replace(
-            "joint='0'", "joint='j'").replace("type='hinge'", "name='j' type='hinge'")
+            "joint='0'", "joint='j'"
+        ).replace("type='hinge'", "name='j' type='hinge'")
     )
     with pytest.raises(EnvConfigError, match="did you mean 'tip'"):
         envs.make("pointing", model={"xml": str(xml), "end_effector": "tipp"})

@@ -14,8 +14,14 @@ def test_grid_times_seeds():
 
 def test_same_rewards_collapse():
     # zero effort with any weight is one reward; distance weight 0 with any kind is one
-    trials = expand(spec(effort_model=["zero", "dc"], effort_weight=[0, 1, 10],
-                         distance_weight=[0, 1], distance_kind=["absolute", "squared"]))
+    trials = expand(
+        spec(
+            effort_model=["zero", "dc"],
+            effort_weight=[0, 1, 10],
+            distance_weight=[0, 1],
+            distance_kind=["absolute", "squared"],
+        )
+    )
     configs = {t.config_id for t in trials}
     # distance: w=0 (1) + w=1 x 2 kinds = 3; effort: zero (1) + dc x {1, 10} = 3 -> 9 configs
     assert len(configs) == 9
@@ -30,7 +36,19 @@ def test_config_id_is_stable_and_ignores_seed():
 
 
 def test_canonical_reward():
-    r = canonical_reward({"bonus_weight": 1, "distance_kind": "squared", "distance_weight": 0,
-                          "effort_model": "dc", "effort_weight": 0})
-    assert r == {"bonus_weight": 1.0, "distance_kind": "exponential", "distance_weight": 0.0,
-                 "effort_model": "zero", "effort_weight": 0.0}
+    r = canonical_reward(
+        {
+            "bonus_weight": 1,
+            "distance_kind": "squared",
+            "distance_weight": 0,
+            "effort_model": "dc",
+            "effort_weight": 0,
+        }
+    )
+    assert r == {
+        "bonus_weight": 1.0,
+        "distance_kind": "exponential",
+        "distance_weight": 0.0,
+        "effort_model": "zero",
+        "effort_weight": 0.0,
+    }

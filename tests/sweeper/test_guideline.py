@@ -14,10 +14,13 @@ def reward(**change):
 
 
 def round_(rew, success, curve=None, **diag):
-    return Round(reward=rew, metrics={"success_rate": success},
-                 diagnostics={**GOOD, **diag},
-                 curve=curve or [(100_000, success * 0.5), (200_000, success)],
-                 total_timesteps=1_000_000)
+    return Round(
+        reward=rew,
+        metrics={"success_rate": success},
+        diagnostics={**GOOD, **diag},
+        curve=curve or [(100_000, success * 0.5), (200_000, success)],
+        total_timesteps=1_000_000,
+    )
 
 
 def next_(history, task="pointing"):
@@ -68,8 +71,13 @@ def test_g3a_lowers_bonus_after_slow_convergence():
 
 
 def test_g3b_keeps_per_step_bonus_low():
-    r = Round(reward=start_config("tracking", P), metrics={"time_inside": 0.3},
-              diagnostics=GOOD, curve=[(1, 0.3)], total_timesteps=10)
+    r = Round(
+        reward=start_config("tracking", P),
+        metrics={"time_inside": 0.3},
+        diagnostics=GOOD,
+        curve=[(1, 0.3)],
+        total_timesteps=10,
+    )
     d = decide("tracking", "time_inside", [r], P, [r.reward])
     assert d.guideline == "G3b" and d.reward["bonus_weight"] < P.bonus_per_step
 
@@ -92,8 +100,9 @@ def test_g5_lowers_effort_when_not_approaching_or_frozen(diag):
 
 
 def test_g5_raises_effort_on_instability_with_effort():
-    d = next_([round_(reward(effort_model="dc", effort_weight=1.0), 0.4,
-                      tremor=P.tremor_limit * 3)])
+    d = next_(
+        [round_(reward(effort_model="dc", effort_weight=1.0), 0.4, tremor=P.tremor_limit * 3)]
+    )
     assert d.guideline == "G5" and d.reward["effort_weight"] == P.effort_step
 
 
@@ -101,9 +110,13 @@ def test_never_repeats_a_trained_config():
     first = round_(reward(), 0.3, reached_rate=0.8)
     again = round_(reward(bonus_weight=32.0), 0.3, reached_rate=0.1, closest_approach=0.0)
     history = [first, again]
-    d = decide("pointing", "success_rate", history, P, [reward(), reward(bonus_weight=32.0),
-                                                        reward(bonus_weight=32.0,
-                                                               distance_weight=2.0)])
+    d = decide(
+        "pointing",
+        "success_rate",
+        history,
+        P,
+        [reward(), reward(bonus_weight=32.0), reward(bonus_weight=32.0, distance_weight=2.0)],
+    )
     assert d.guideline == "stop" and "repeat" in d.action
 
 

@@ -11,9 +11,16 @@ BAD = {
     "negative weight": ("reward:\n  bonus_weight: [1, -2]\n", "reward.bonus_weight", "negative"),
     "unknown task": ("task: pointng\n", "task: 'pointng'", "did you mean 'pointing'"),
     "unknown model": ("model: arms\n", "model: 'arms'", "did you mean 'arm'"),
-    "unknown effort": ("reward:\n  effort_model: [dc, jack]\n", "effort_model", "did you mean 'jac'"),
-    "distribution in grid": ("reward:\n  bonus_weight: {loguniform: [1, 50]}\n", "bonus_weight",
-                             "search: random or tpe"),
+    "unknown effort": (
+        "reward:\n  effort_model: [dc, jack]\n",
+        "effort_model",
+        "did you mean 'jac'",
+    ),
+    "distribution in grid": (
+        "reward:\n  bonus_weight: {loguniform: [1, 50]}\n",
+        "bonus_weight",
+        "search: random or tpe",
+    ),
     "bad yaml": ("reward: [unclosed\n", "not valid YAML", ""),
 }
 
@@ -52,8 +59,9 @@ def test_defaults_follow_the_paper():
 
 def test_random_search_needs_budget():
     with pytest.raises(SpecError, match="budget"):
-        parse_spec({"study": "x", "search": "tpe",
-                    "reward": {"bonus_weight": {"loguniform": [1, 50]}}})
+        parse_spec(
+            {"study": "x", "search": "tpe", "reward": {"bonus_weight": {"loguniform": [1, 50]}}}
+        )
 
 
 def test_validate_prints_expansion(tmp_path):

@@ -4,7 +4,6 @@ import json
 import os
 import signal
 import subprocess
-import sys
 import time
 
 import optuna
@@ -36,14 +35,19 @@ def test_four_trial_sweep_and_results_match_the_store(tmp_path):
     for t in trials:
         attrs = t.user_attrs
         assert attrs["steps"] >= 1024 and attrs["wall_s"] > 0 and attrs["node"]
-        assert attrs["applied_weights"] == {"bonus": t.params["bonus_weight"],
-                                            "distance": t.params["distance_weight"],
-                                            "effort": t.params["effort_weight"]}
+        assert attrs["applied_weights"] == {
+            "bonus": t.params["bonus_weight"],
+            "distance": t.params["distance_weight"],
+            "effort": t.params["effort_weight"],
+        }
         assert set(t.intermediate_values) == {1024}
         assert os.path.exists(attrs["artifacts"]["model"])
         assert "success_rate" in attrs["metrics"] and "tremor" in attrs["diagnostics"]
-    out = json.loads(run_cli("results", "four", "--storage", f"sqlite:///{db}", "--format",
-                             "json", check=True).stdout)
+    out = json.loads(
+        run_cli(
+            "results", "four", "--storage", f"sqlite:///{db}", "--format", "json", check=True
+        ).stdout
+    )
     assert out["study"] == "four"
     by_number = {t.number: t for t in trials}
     for row in out["trials"]:
@@ -51,13 +55,35 @@ def test_four_trial_sweep_and_results_match_the_store(tmp_path):
         assert row["state"] == "COMPLETE" and row["seed"] == t.user_attrs["seed"]
         assert row["metrics"] == t.user_attrs["metrics"]
         assert row["params"] == {k: v for k, v in t.params.items() if k != "seed"}
-    grouped = json.loads(run_cli("results", "four", "--storage", f"sqlite:///{db}", "--by-config",
-                                 "--format", "json", check=True).stdout)
+    grouped = json.loads(
+        run_cli(
+            "results",
+            "four",
+            "--storage",
+            f"sqlite:///{db}",
+            "--by-config",
+            "--format",
+            "json",
+            check=True,
+        ).stdout
+    )
     assert len(grouped["configs"]) == 4
-    assert all(c["n_seeds"] == 1 and "sem" in c["metrics"]["success_rate"]
-               for c in grouped["configs"])
-    filtered = json.loads(run_cli("results", "four", "--storage", f"sqlite:///{db}", "--format",
-                                  "json", "--where", "bonus_weight > 1", check=True).stdout)
+    assert all(
+        c["n_seeds"] == 1 and "sem" in c["metrics"]["success_rate"] for c in grouped["configs"]
+    )
+    filtered = json.loads(
+        run_cli(
+            "results",
+            "four",
+            "--storage",
+            f"sqlite:///{db}",
+            "--format",
+            "json",
+            "--where",
+            "bonus_weight > 1",
+            check=True,
+        ).stdout
+    )
     assert len(filtered["trials"]) == 2
     # the same spec again: nothing new to run; a changed spec is refused with the difference
     again = run_cli("submit", path, "--storage", f"sqlite:///{db}", check=True)
@@ -72,27 +98,44 @@ def test_resume_after_sigkill_completes_each_trial_once(tmp_path, ray_cluster):
     path = write_spec(tmp_path, study="crash", seeds=2, steps=4096)
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     log = open(tmp_path / "driver.log", "w")
-    driver = subprocess.Popen([*SWEEPER, "submit", str(path), "--storage", f"sqlite:///{db}",
-                               "--address", ray_cluster, "--max-parallel", "2"],
-                              env=env, stdout=log, stderr=subprocess.STDOUT)
+    driver = subprocess.Popen(
+        [
+            *SWEEPER,
+            "submit",
+            str(path),
+            "--storage",
+            f"sqlite:///{db}",
+            "--address",
+            ray_cluster,
+            "--max-parallel",
+            "2",
+        ],
+        env=env,
+        stdout=log,
+        stderr=subprocess.STDOUT,
+    )
     deadline = time.time() + 300
     while time.time() < deadline and driver.poll() is None:  # kill mid-sweep
         time.sleep(1)
         states = trial_states(db, "crash")
         if states.count("COMPLETE") >= 1 and "RUNNING" in states:
-                break
+            break
     driver.send_signal(signal.SIGKILL)
     driver.wait()
     states = trial_states(db, "crash")
     assert states, (tmp_path / "driver.log").read_text()
     before = [t for t in load(db, "crash").get_trials() if t.state.name == "COMPLETE"]
     assert 1 <= len(before) < 8
-    proc = run_cli("resume", "crash", "--storage", f"sqlite:///{db}", "--address", ray_cluster,
-                   check=True)
+    proc = run_cli(
+        "resume", "crash", "--storage", f"sqlite:///{db}", "--address", ray_cluster, check=True
+    )
     assert "8 complete" in proc.stdout
     trials = load(db, "crash").get_trials()
-    complete = [(t.user_attrs["config_id"], t.user_attrs["seed"]) for t in trials
-                if t.state.name == "COMPLETE"]
+    complete = [
+        (t.user_attrs["config_id"], t.user_attrs["seed"])
+        for t in trials
+        if t.state.name == "COMPLETE"
+    ]
     assert len(complete) == len(set(complete)) == 8
     # finished trials were not run again: their records are untouched
     for t in before:
@@ -103,12 +146,19 @@ def test_killed_worker_is_retried_from_its_checkpoint(tmp_path, ray_cluster):
     db = tmp_path / "w.db"
     budget, every = 8192, 2048
     path = write_spec(tmp_path, study="worker", steps=budget, checkpoint=every)
-    path.write_text(path.read_text().replace("bonus_weight: [0, 8]", "bonus_weight: [8]")
-                    .replace("distance_weight: [0, 1]", "distance_weight: [1]"))
+    path.write_text(
+        path.read_text()
+        .replace("bonus_weight: [0, 8]", "bonus_weight: [8]")
+        .replace("distance_weight: [0, 1]", "distance_weight: [1]")
+    )
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    driver = subprocess.Popen([*SWEEPER, "submit", str(path), "--storage", f"sqlite:///{db}",
-                               "--address", ray_cluster], env=env,
-                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    driver = subprocess.Popen(
+        [*SWEEPER, "submit", str(path), "--storage", f"sqlite:///{db}", "--address", ray_cluster],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
     runs = tmp_path / "runs" / "worker"
     deadline = time.time() + 300
     killed = False
@@ -132,11 +182,16 @@ def test_killed_worker_is_retried_from_its_checkpoint(tmp_path, ray_cluster):
 
 def test_trial_fails_when_env_ignores_a_swept_weight(tmp_path, ray_cluster):
     db = tmp_path / "b.db"
-    path = write_spec(tmp_path, study="broken", task="tests.helpers.broken_env:IgnoresBonusWeightEnv")
-    path.write_text(path.read_text().replace("distance_weight: [0, 1]", "distance_weight: [1]")
-                    + "objective: success_rate\n")
-    proc = run_cli("submit", path, "--storage", f"sqlite:///{db}", "--address", ray_cluster,
-                   check=True)
+    path = write_spec(
+        tmp_path, study="broken", task="tests.helpers.broken_env:IgnoresBonusWeightEnv"
+    )
+    path.write_text(
+        path.read_text().replace("distance_weight: [0, 1]", "distance_weight: [1]")
+        + "objective: success_rate\n"
+    )
+    proc = run_cli(
+        "submit", path, "--storage", f"sqlite:///{db}", "--address", ray_cluster, check=True
+    )
     trials = {t.params["bonus_weight"]: t for t in load(db, "broken").get_trials()}
     assert trials[0.0].state.name == "FAIL" and trials[8.0].state.name == "FAIL"
     for t in trials.values():
