@@ -13,6 +13,7 @@ from typing import Any
 import optuna
 from optuna.distributions import BaseDistribution, CategoricalDistribution, FloatDistribution
 from optuna.trial import FrozenTrial, TrialState
+from sqlalchemy.engine import make_url
 
 from envs.rewards import DISTANCE_KINDS, EFFORT_MODELS
 from sweeper.errors import StoreError
@@ -31,6 +32,28 @@ def redact(url: str) -> str:
     return re.sub(r"(://[^:/@]+:)[^@]*@", r"\1***@", url)
 
 
+def describe_failure(url: str, exc: Exception) -> str:
+    """Why a storage URL cannot be opened: host, port and database, never the password."""
+    first_line = redact(str(exc)).splitlines()[0] if str(exc) else type(exc).__name__
+    if password := _password(url):
+        first_line = first_line.replace(password, "***")
+    try:
+        u = make_url(url)
+    except Exception:
+        return f"storage URL {redact(url)!r} is not valid: {first_line}"
+    where = f"database {u.database!r}"
+    if u.host:
+        where = f"host {u.host}, port {u.port or 'default'}, {where}"
+    return f"cannot open storage {redact(url)} ({where}): {first_line}"
+
+
+def _password(url: str) -> str | None:
+    try:
+        return make_url(url).password
+    except Exception:
+        return None
+
+
 def open_storage(url: str) -> optuna.storages.RDBStorage:
     """RDB storage for a URL; SQLite gets a generous busy timeout."""
     kwargs: dict[str, Any] = {}
@@ -46,8 +69,7 @@ def open_storage(url: str) -> optuna.storages.RDBStorage:
             if attempt + 1 < OPEN_ATTEMPTS and "UNIQUE constraint" in str(exc):
                 time.sleep(0.2 * (attempt + 1))
                 continue
-            first_line = redact(str(exc)).splitlines()[0]
-            raise StoreError(f"cannot open storage {redact(url)}: {first_line}") from None
+            raise StoreError(describe_failure(url, exc)) from None
     raise AssertionError("unreachable")
 
 
