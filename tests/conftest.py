@@ -1,7 +1,9 @@
 import os
+import signal
 import socket
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -70,24 +72,33 @@ def free_port() -> int:
 
 
 @pytest.fixture(scope="session")
-def ray_cluster(tmp_path_factory):
-    """A Ray head of our own on 127.0.0.1, stopped with `ray stop` at the end."""
+def ray_cluster():
+    """A Ray head of our own on 127.0.0.1, in its own process group; at the end the whole
+    group (head, raylet, workers) is stopped by its PID, leaving other Ray instances alone."""
     ray_bin = Path(sys.executable).parent / "ray"
     port = free_port()
-    subprocess.run(
-        [
-            str(ray_bin),
-            "start",
-            "--head",
-            f"--port={port}",
-            "--num-cpus=2",
-            "--include-dashboard=false",
-            "--node-ip-address=127.0.0.1",
-            "--disable-usage-stats",
-        ],
-        check=True,
-        capture_output=True,
-        env={**os.environ, "PYTHONPATH": str(ROOT)},
+    head = subprocess.Popen(
+        [str(ray_bin), "start", "--head", "--block", f"--port={port}", "--num-cpus=2",
+         "--include-dashboard=false", "--node-ip-address=127.0.0.1", "--disable-usage-stats"],
+        env={**os.environ, "PYTHONPATH": str(ROOT)}, start_new_session=True,
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
     )
-    yield f"127.0.0.1:{port}"
-    subprocess.run([str(ray_bin), "stop", "--force"], capture_output=True)
+    address = f"127.0.0.1:{port}"
+    deadline = time.time() + 60
+    while time.time() < deadline:
+        status = subprocess.run([str(ray_bin), "status", f"--address={address}"],
+                                capture_output=True)
+        if status.returncode == 0:
+            break
+        time.sleep(1)
+    yield address
+    os.killpg(head.pid, signal.SIGTERM)
+    try:
+        head.wait(timeout=20)
+    except subprocess.TimeoutExpired:
+        os.killpg(head.pid, signal.SIGKILL)
+    time.sleep(1)
+    try:
+        os.killpg(head.pid, signal.SIGKILL)  # anything of the group still alive
+    except ProcessLookupError:
+        pass
