@@ -25,6 +25,8 @@ optuna.logging.set_verbosity(optuna.logging.WARNING)
 SQLITE_BUSY_TIMEOUT_S = 60
 WIDE = FloatDistribution(0.0, 1e9)
 OPEN_ATTEMPTS = 5
+# what SQLAlchemy says when two processes create a fresh database's tables at once
+SCHEMA_RACE = ("UNIQUE constraint", "already exists", "database is locked")
 
 
 def redact(url: str) -> str:
@@ -66,7 +68,7 @@ def open_storage(url: str) -> optuna.storages.RDBStorage:
             return optuna.storages.RDBStorage(url, engine_kwargs=kwargs)
         except Exception as exc:
             # two processes creating a fresh database race on its schema: try again
-            if attempt + 1 < OPEN_ATTEMPTS and "UNIQUE constraint" in str(exc):
+            if attempt + 1 < OPEN_ATTEMPTS and any(m in str(exc) for m in SCHEMA_RACE):
                 time.sleep(0.2 * (attempt + 1))
                 continue
             raise StoreError(describe_failure(url, exc)) from None

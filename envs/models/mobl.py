@@ -86,7 +86,9 @@ def build_mobl26() -> ArmModel:  # noqa: F821 (import cycle)
     from envs.models import ArmModel
 
     spec = reduce_to_mobl26(_load_myoarm())
-    model = spec.compile()
+    with warnings.catch_warnings():  # myo-sim attaches its parts without a prefix
+        warnings.simplefilter("ignore")
+        model = spec.compile()
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
     shoulder = data.body("humerus_r").xpos.copy()
