@@ -47,9 +47,11 @@ class GuidelineParams:
     from the target surface, averaged over trials."""
     frozen_movement: float = 0.03
     """G5: 'freezes' = the fingertip moves less than this (m/s) on average (effort too strong)."""
-    tremor_limit: float = 60.0
-    """G4: 'instability' = RMS fingertip jerk above this (m/s^3); trained arm policies without
-    trembling stay well below (see README), random excitations give ~100."""
+    tremor_limit: float = 1000.0
+    """G4: 'instability' = RMS fingertip jerk while inside the target above this (m/s^3).
+    Measured on the arm model: policies that succeed without effort 380-670 (pointing,
+    choice reaction), with an effort term 30-150; only trembling beyond what successful
+    policies show counts."""
     contact_limit: float = 0.3
     """G4: 'presses with the wrong body part / wrong button' in more than this share of trials."""
     slow_fraction: float = 0.8

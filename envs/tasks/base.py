@@ -253,6 +253,8 @@ class TaskSim:
         self.inside_steps = np.zeros(n)
         self.path_length = np.zeros(n)
         self.jerk_sq_sum = np.zeros(n)
+        self.hold_jerk_sq_sum = np.zeros(n)  # jerk while the end effector is inside the target
+        self.hold_steps = np.zeros(n)
         self.prev_tip = np.zeros((n, 3))
         self.prev_vel = np.zeros((n, 3))
         self.prev_acc = np.zeros((n, 3))
@@ -265,6 +267,7 @@ class TaskSim:
         self.finished[i] = self.terminal[i] = False
         self.surface_sum[i] = self.inside_steps[i] = 0.0
         self.path_length[i] = self.jerk_sq_sum[i] = 0.0
+        self.hold_jerk_sq_sum[i] = self.hold_steps[i] = 0.0
         self.prev_tip[i] = tip
         self.prev_vel[i] = 0.0
         self.prev_acc[i] = 0.0
@@ -280,7 +283,11 @@ class TaskSim:
         jerk = (acc - self.prev_acc) / self.dt
         # jerk needs three position differences: skip the first two steps of an episode
         valid = self.t >= 3
-        self.jerk_sq_sum += np.where(valid, np.sum(jerk * jerk, axis=1), 0.0)
+        jerk_sq = np.where(valid, np.sum(jerk * jerk, axis=1), 0.0)
+        self.jerk_sq_sum += jerk_sq
+        holding = valid & out.inside
+        self.hold_jerk_sq_sum += np.where(holding, jerk_sq, 0.0)
+        self.hold_steps += holding
         self.path_length += row_norm(tip - self.prev_tip)
         self.prev_tip[:] = tip
         self.prev_vel[:] = vel
@@ -335,7 +342,10 @@ class TaskSim:
         seconds = steps * self.dt
         jerk_steps = max(steps - 2, 1)
         diagnostics: dict[str, Any] = {
-            "tremor": float(np.sqrt(self.jerk_sq_sum[i] / jerk_steps)),  # RMS jerk, m/s^3
+            # RMS fingertip jerk (m/s^3) over the episode, and while inside the target: a
+            # policy that trembles where it should hold still shows the second one high
+            "jerk": float(np.sqrt(self.jerk_sq_sum[i] / jerk_steps)),
+            "tremor": float(np.sqrt(self.hold_jerk_sq_sum[i] / max(self.hold_steps[i], 1.0))),
             "movement": float(self.path_length[i] / seconds),  # m/s of end-effector path
         }
         trials = self.trials[i]
