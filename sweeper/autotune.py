@@ -26,7 +26,8 @@ DEFAULT_ROUNDS = 10
 class GuidelineTuner:
     """Advances a guideline study by one decision at a time."""
 
-    def __init__(self, study: optuna.Study, spec: SweepSpec) -> None:
+    def __init__(self, study: optuna.Study, spec: SweepSpec, stop_at: float | None = None) -> None:
+        self.stop_at = stop_at
         self.study = study
         self.spec = spec
         self.params = GuidelineParams(**spec.guideline.params)
@@ -63,7 +64,24 @@ class GuidelineTuner:
             return True
         history = self.history(k)
         trained = sum(len(self._round_trials(i)) for i in range(k))
-        if len(history) < k:
+        reached = [
+            r
+            for r in history
+            if self.stop_at is not None and r.metrics.get(self.metric, 0.0) >= self.stop_at
+        ]
+        if reached:
+            decision = Decision(
+                k,
+                "stop",
+                f"{self.metric} reached the sweep's stop_at {self.stop_at}",
+                reached[0].metrics,
+                best={"reward": reached[0].reward},
+            )
+            for t in self.study.get_trials(deepcopy=False, states=(TrialState.WAITING,)):
+                storage = self.study._storage
+                storage.set_trial_user_attr(t._trial_id, "fail_reason", "not run: stop_at reached")
+                storage.set_trial_state_values(t._trial_id, TrialState.FAIL)
+        elif len(history) < k:
             failed = self._round_trials(len(history))
             reasons = {t.user_attrs.get("fail_reason", "") for t in failed}
             decision = Decision(

@@ -237,7 +237,7 @@ class Driver:
             return self.drain()
         from sweeper.autotune import GuidelineTuner
 
-        tuner = GuidelineTuner(self.study, self.spec)
+        tuner = GuidelineTuner(self.study, self.spec, self.stop_at)
         while True:
             self.drain()
             if not tuner.advance():
