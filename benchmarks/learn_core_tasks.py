@@ -24,22 +24,12 @@ BONUS = {"pointing": 8.0, "choice_reaction": 8.0, "tracking": 0.5}
 BUDGET = {"pointing": 1_500_000, "choice_reaction": 10_000_000, "tracking": 1_000_000}
 
 
-def evaluate(model, task: str, reward, episodes: int = 5, seed: int = 12345) -> dict:
-    import numpy as np
-
+def evaluate(model, task: str, reward) -> dict:
+    """The paper's protocol (5 episodes, fixed seed, deterministic), as the sweeper runs it."""
     import envs
+    from sweeper.trial import evaluate as evaluate_policy
 
-    env = envs.make(task, reward=reward)
-    rows = []
-    for ep in range(episodes):
-        obs, _ = env.reset(seed=seed + ep)
-        done = False
-        while not done:
-            action, _ = model.predict(obs, deterministic=True)
-            obs, _, terminated, truncated, info = env.step(action)
-            done = terminated or truncated
-        rows.append(info["episode_metrics"])
-    return {k: float(np.mean([r[k] for r in rows])) for k in rows[0]}
+    return evaluate_policy(model, envs.make(task, reward=reward), 5, 12345)["metrics"]
 
 
 def run_seed(task: str, seed: int, eval_every: int) -> dict:
@@ -48,23 +38,14 @@ def run_seed(task: str, seed: int, eval_every: int) -> dict:
 
     from envs.rewards import RewardConfig
     from envs.vector import BatchedVecEnv
+    from sweeper.trial import PPO_DEFAULTS
 
     torch.set_num_threads(1)
     reward = RewardConfig(
         bonus_weight=BONUS[task], distance_kind="exponential", distance_weight=1.0
     )
     venv = BatchedVecEnv(task, 16, reward=reward, seed=seed * 1000)
-    model = PPO(
-        "MlpPolicy",
-        venv,
-        n_steps=256,
-        batch_size=256,
-        n_epochs=10,
-        learning_rate=3e-4,
-        policy_kwargs={"net_arch": [64, 64]},
-        seed=seed,
-        verbose=0,
-    )
+    model = PPO("MlpPolicy", venv, seed=seed, verbose=0, **PPO_DEFAULTS)
     train_s, curve, reached, extra = 0.0, [], None, 0
     while model.num_timesteps < BUDGET[task]:
         start = time.perf_counter()

@@ -78,16 +78,28 @@ def ray_cluster():
     ray_bin = Path(sys.executable).parent / "ray"
     port = free_port()
     head = subprocess.Popen(
-        [str(ray_bin), "start", "--head", "--block", f"--port={port}", "--num-cpus=2",
-         "--include-dashboard=false", "--node-ip-address=127.0.0.1", "--disable-usage-stats"],
-        env={**os.environ, "PYTHONPATH": str(ROOT)}, start_new_session=True,
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        [
+            str(ray_bin),
+            "start",
+            "--head",
+            "--block",
+            f"--port={port}",
+            "--num-cpus=2",
+            "--include-dashboard=false",
+            "--node-ip-address=127.0.0.1",
+            "--disable-usage-stats",
+        ],
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+        start_new_session=True,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
     )
     address = f"127.0.0.1:{port}"
     deadline = time.time() + 60
     while time.time() < deadline:
-        status = subprocess.run([str(ray_bin), "status", f"--address={address}"],
-                                capture_output=True)
+        status = subprocess.run(
+            [str(ray_bin), "status", f"--address={address}"], capture_output=True
+        )
         if status.returncode == 0:
             break
         time.sleep(1)

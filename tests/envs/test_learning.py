@@ -1,6 +1,5 @@
 """PPO learns pointing on the compact arm: distance (exponential) + bonus, no effort."""
 
-import numpy as np
 import pytest
 import torch
 from stable_baselines3 import PPO
@@ -8,23 +7,15 @@ from stable_baselines3 import PPO
 import envs
 from envs.rewards import RewardConfig
 from envs.vector import BatchedVecEnv
+from sweeper.trial import PPO_DEFAULTS, evaluate
 
 BUDGET = 1_500_000
 TARGET = 0.8
 
 
-def success_rate(model, episodes=5, seed=12345):
+def success_rate(model):
     env = envs.make("pointing", reward=RewardConfig(bonus_weight=8, distance_weight=1))
-    rates = []
-    for ep in range(episodes):
-        obs, _ = env.reset(seed=seed + ep)
-        done = False
-        while not done:
-            action, _ = model.predict(obs, deterministic=True)
-            obs, _, terminated, truncated, info = env.step(action)
-            done = terminated or truncated
-        rates.append(info["episode_metrics"]["success_rate"])
-    return float(np.mean(rates))
+    return evaluate(model, env, episodes=5, seed=12345)["metrics"]["success_rate"]
 
 
 @pytest.mark.slow
@@ -33,17 +24,7 @@ def test_ppo_learns_pointing_within_budget():
     venv = BatchedVecEnv(
         "pointing", 16, reward=RewardConfig(bonus_weight=8, distance_weight=1), seed=0
     )
-    model = PPO(
-        "MlpPolicy",
-        venv,
-        n_steps=256,
-        batch_size=256,
-        n_epochs=10,
-        learning_rate=3e-4,
-        policy_kwargs={"net_arch": [64, 64]},
-        seed=0,
-        verbose=0,
-    )
+    model = PPO("MlpPolicy", venv, seed=0, verbose=0, **PPO_DEFAULTS)
     history = []
     while model.num_timesteps < BUDGET:
         model.learn(100_000, reset_num_timesteps=False)
