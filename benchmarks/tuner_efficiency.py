@@ -1,7 +1,7 @@
 """Trainings until the first reward configuration reaches the success target:
 guideline procedure vs random vs TPE search over the same space (pointing, choice reaction).
 
-    python benchmarks/tuner_efficiency.py [--json] [--reps 3] [--budget 8] [--steps 400000]
+    python benchmarks/tuner_efficiency.py [--json] [--reps 3] [--budget 4] [--steps 350000] [--tasks T]
 
 Every training is a real PPO training on the `arm` model (one seed, `--steps` steps) run by
 the sweeper's trial runner. guideline: `search: guideline` from its own start;
@@ -98,8 +98,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--reps", type=int, default=3)
-    parser.add_argument("--budget", type=int, default=8)
-    parser.add_argument("--steps", type=int, default=400_000)
+    parser.add_argument("--budget", type=int, default=4)
+    parser.add_argument("--steps", type=int, default=350_000)
     parser.add_argument("--tasks", default="pointing,choice_reaction")
     parser.add_argument("--methods", default="guideline,guideline_bad_start,random,tpe")
     args = parser.parse_args()

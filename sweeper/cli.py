@@ -39,10 +39,11 @@ def _progress_printer() -> driver.Progress:
     last: dict[str, Any] = {}
 
     def show(p: dict[str, Any]) -> None:
-        if p == last:
+        state = {k: v for k, v in p.items() if k != "eta_s"}
+        if state == last:  # a line when a trial starts or ends, not on every poll
             return
         last.clear()
-        last.update(p)
+        last.update(state)
         eta = f"{p['eta_s'] / 60:.1f} min" if p["eta_s"] is not None else "?"
         console.print(
             f"done {p['done']}  running {p['running']}  failed {p['failed']}  "

@@ -226,7 +226,7 @@ class Driver:
         )
 
     def parallel_limit(self) -> int:
-        cpus = ray.available_resources().get("CPU", 1)
+        cpus = ray.cluster_resources().get("CPU", 1)  # all of them: warm-up tasks may hold some
         return self.max_parallel or max(1, int(cpus // self.spec.resources.cpus))
 
     def run(self) -> dict[str, int]:
