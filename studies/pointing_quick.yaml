@@ -1,4 +1,4 @@
-# The demo (`make demo`): distance + bonus succeeds where bonus-only and distance-only fail.
+# The demo (`make demo`): the four combinations of bonus and distance on pointing.
 # 4 reward configurations (including the no-reward control) x 1 seed, 400k PPO steps each.
 study: pointing_quick
 task: pointing
