@@ -16,7 +16,7 @@ import optuna
 from optuna.trial import TrialState
 
 from sweeper.expand import trial_for
-from sweeper.guideline import Decision, GuidelineParams, Round, decide, start_config
+from sweeper.guideline import Decision, GuidelineParams, Round, best_round, decide
 from sweeper.spec import SweepSpec
 from sweeper.store import enqueue
 
@@ -95,8 +95,6 @@ class GuidelineTuner:
                 self.spec.task, self.metric, history, self.params, [r.reward for r in history]
             )
             if decision.guideline != "stop":
-                from sweeper.guideline import best_round
-
                 decision = Decision(
                     k,
                     "stop",
@@ -145,4 +143,4 @@ def round_of(trials: list[optuna.trial.FrozenTrial], total_timesteps: int) -> Ro
     )
 
 
-__all__ = ["GuidelineTuner", "start_config"]
+__all__ = ["GuidelineTuner"]

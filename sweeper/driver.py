@@ -18,7 +18,7 @@ import optuna
 import ray
 from optuna.trial import TrialState
 
-from sweeper.errors import SpecError, StoreError
+from sweeper.errors import SpecError
 from sweeper.expand import expand, trial_for
 from sweeper.spec import SweepSpec
 from sweeper.store import (
@@ -366,4 +366,4 @@ def _run(
             ray.shutdown()
 
 
-__all__ = ["StoreError", "resume", "submit"]
+__all__ = ["resume", "submit"]

@@ -245,8 +245,13 @@ def _line_of(text: str, loc: tuple) -> int | None:
     return line
 
 
+def _field_path(error: dict) -> tuple[str, ...]:
+    """The error's field path without pydantic's union-member labels."""
+    return tuple(str(p) for p in error["loc"] if not str(p)[0].isupper() and "[" not in str(p))
+
+
 def _format(path: str, text: str, error: dict) -> str:
-    loc = tuple(str(p) for p in error["loc"] if not str(p)[0].isupper() and "[" not in str(p))
+    loc = _field_path(error)
     field = ".".join(loc) or "<top>"
     line = _line_of(text, tuple(p for p in loc if not p.isdigit()))
     where = f"{path}:{line}" if line else path
@@ -280,8 +285,7 @@ def parse_spec(data: Any, path: str = "<spec>", text: str = "") -> SweepSpec:
         # pydantic reports a bad value once per union member: keep one message per field
         lines: dict[str, str] = {}
         for error in exc.errors():
-            field = [str(p) for p in error["loc"] if not str(p)[0].isupper() and "[" not in str(p)]
-            lines.setdefault(".".join(field[:2]), _format(path, text, error))
+            lines.setdefault(".".join(_field_path(error)[:2]), _format(path, text, error))
         raise SpecError("; ".join(list(lines.values())[:3])) from None
 
 

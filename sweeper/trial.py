@@ -74,13 +74,9 @@ def make_vec_env(spec: SweepSpec, reward: RewardConfig, seed: int) -> VecEnv:
     return venv
 
 
-def requested_weights(reward: RewardConfig) -> dict[str, float]:
-    return reward.weights()
-
-
 def check_weights(applied: dict[str, float] | None, reward: RewardConfig, where: str) -> None:
     """Fail the trial when the env did not apply exactly the weights the trial asked for."""
-    wanted = requested_weights(reward)
+    wanted = reward.weights()
     if applied is None:
         raise TrialFailed(f"{where} did not report info['reward_weights']; see the env contract")
     differ = {k: (v, applied.get(k)) for k, v in wanted.items() if applied.get(k) != v}

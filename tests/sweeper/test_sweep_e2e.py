@@ -16,6 +16,14 @@ def load(db, study):
     return optuna.load_study(study_name=study, storage=open_storage(f"sqlite:///{db}"))
 
 
+def results_json(db, study, *args):
+    """`sweeper results STUDY --format json [args]` on the test's SQLite store, parsed."""
+    proc = run_cli(
+        "results", study, "--storage", f"sqlite:///{db}", "--format", "json", *args, check=True
+    )
+    return json.loads(proc.stdout)
+
+
 def trial_states(db, study):
     """States of the study's trials, [] while the driver has not created it yet."""
     try:
@@ -43,11 +51,7 @@ def test_four_trial_sweep_and_results_match_the_store(tmp_path):
         assert set(t.intermediate_values) == {1024}
         assert os.path.exists(attrs["artifacts"]["model"])
         assert "success_rate" in attrs["metrics"] and "tremor" in attrs["diagnostics"]
-    out = json.loads(
-        run_cli(
-            "results", "four", "--storage", f"sqlite:///{db}", "--format", "json", check=True
-        ).stdout
-    )
+    out = results_json(db, "four")
     assert out["study"] == "four"
     by_number = {t.number: t for t in trials}
     for row in out["trials"]:
@@ -55,35 +59,12 @@ def test_four_trial_sweep_and_results_match_the_store(tmp_path):
         assert row["state"] == "COMPLETE" and row["seed"] == t.user_attrs["seed"]
         assert row["metrics"] == t.user_attrs["metrics"]
         assert row["params"] == {k: v for k, v in t.params.items() if k != "seed"}
-    grouped = json.loads(
-        run_cli(
-            "results",
-            "four",
-            "--storage",
-            f"sqlite:///{db}",
-            "--by-config",
-            "--format",
-            "json",
-            check=True,
-        ).stdout
-    )
+    grouped = results_json(db, "four", "--by-config")
     assert len(grouped["configs"]) == 4
     assert all(
         c["n_seeds"] == 1 and "sem" in c["metrics"]["success_rate"] for c in grouped["configs"]
     )
-    filtered = json.loads(
-        run_cli(
-            "results",
-            "four",
-            "--storage",
-            f"sqlite:///{db}",
-            "--format",
-            "json",
-            "--where",
-            "bonus_weight > 1",
-            check=True,
-        ).stdout
-    )
+    filtered = results_json(db, "four", "--where", "bonus_weight > 1")
     assert len(filtered["trials"]) == 2
     # the same spec again: nothing new to run; a changed spec is refused with the difference
     again = run_cli("submit", path, "--storage", f"sqlite:///{db}", check=True)
