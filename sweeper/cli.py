@@ -1,4 +1,5 @@
-"""The `sweeper` command line: validate, submit, resume, status, studies, results."""
+"""The `sweeper` command line: validate, submit, resume, autotune, explain, status, studies,
+results, report, video, dashboard."""
 
 from __future__ import annotations
 
@@ -6,6 +7,7 @@ import csv
 import io
 import json
 import sys
+from pathlib import Path
 from typing import Any
 
 import typer
@@ -255,6 +257,103 @@ def _print_rows(rows: list[dict[str, Any]], format: str, title: str) -> None:
     for r in rows:
         table.add_row(*[str(r.get(c, "")) for c in columns])
     Console(width=200).print(table)
+
+
+def _progress_bar(description: str) -> Any:
+    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+
+    return Progress(
+        TextColumn(description),
+        BarColumn(),
+        TextColumn("{task.completed}/{task.total} frames"),
+        TimeRemainingColumn(),
+        console=err,
+    )
+
+
+@app.command()
+def report(
+    study: str,
+    out: Path = typer.Option(..., "--out", help="Folder for index.html and the figures."),
+    storage: str = StorageOpt,
+    frames: bool = typer.Option(
+        True, "--frames/--no-frames", help="Embed start/middle/end pictures per config."
+    ),
+) -> None:
+    """The paper's figures for a study: a self-contained HTML page plus PNG/SVG figures."""
+    from sweeper.report import build
+
+    try:
+        s, spec = load_study(study, open_storage(storage))
+        page = build(s, spec, out, frames, lambda msg: err.print(msg, highlight=False))
+    except SweeperError as exc:
+        _fail(exc)
+    console.print(f"open {page}", highlight=False)
+
+
+@app.command()
+def video(
+    study: str,
+    trial: int = typer.Argument(..., help="Trial number (see `sweeper results`)."),
+    out: Path = typer.Option(..., "--out", help="The mp4 file to write."),
+    episodes: int = typer.Option(1, "--episodes", min=1, help="Evaluation episodes to film."),
+    storage: str = StorageOpt,
+    width: int = typer.Option(640, "--width", min=16),
+    height: int = typer.Option(480, "--height", min=16),
+) -> None:
+    """Film a trained trial's evaluation episodes (offscreen MuJoCo rendering, 20 fps)."""
+    from sweeper.video import Policy, record
+
+    if out.suffix.lower() != ".mp4":
+        _fail(SweeperError(f"--out {str(out)!r}: the video is written as mp4; name it FILE.mp4"))
+    try:
+        s, spec = load_study(study, open_storage(storage))
+        found = [t for t in s.get_trials(deepcopy=False) if t.number == trial]
+        if not found:
+            raise SweeperError(
+                f"study {study!r} has no trial {trial} (trials 0-{len(s.trials) - 1})"
+            )
+        policy = Policy(spec, found[0])
+        with _progress_bar(f"filming trial {trial}") as bar:
+            task = bar.add_task("video", total=None)
+            n = record(
+                policy,
+                out,
+                episodes,
+                (width, height),
+                lambda done, total: bar.update(task, completed=done, total=total),
+            )
+    except SweeperError as exc:
+        _fail(exc)
+    console.print(f"{out}: {n} frames, {episodes} episode(s)", highlight=False)
+
+
+@app.command()
+def dashboard(
+    storage: str = StorageOpt,
+    host: str = typer.Option("127.0.0.1", "--host", help="Address to bind (loopback by default)."),
+    port: int = typer.Option(8080, "--port"),
+    artifacts: Path = typer.Option(
+        Path("runs"), "--artifacts", help="The sweeps' artifacts folder."
+    ),
+) -> None:
+    """Serve optuna-dashboard on the study storage with the artifact store of the sweeps."""
+    from optuna.artifacts import FileSystemArtifactStore
+    from optuna_dashboard import run_server
+
+    from sweeper.store import ARTIFACT_STORE
+
+    try:
+        store = open_storage(storage)
+    except SweeperError as exc:
+        _fail(exc)
+    artifact_dir = artifacts / ARTIFACT_STORE
+    artifact_dir.mkdir(parents=True, exist_ok=True)
+    console.print(
+        f"optuna-dashboard on http://{host}:{port}/ for {redact(storage)} (Ctrl-C stops it)",
+        highlight=False,
+    )
+    run_server(store, host=host, port=port, artifact_store=FileSystemArtifactStore(artifact_dir))
 
 
 if __name__ == "__main__":

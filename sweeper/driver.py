@@ -22,6 +22,7 @@ from sweeper.errors import SpecError
 from sweeper.expand import expand, trial_for
 from sweeper.spec import SweepSpec
 from sweeper.store import (
+    attach_artifacts,
     counts,
     create_study,
     distributions,
@@ -193,6 +194,8 @@ class Driver:
                 "resumed_from",
             ):
                 trial.set_user_attr(field, result[field])
+            art = result["artifacts"]
+            attach_artifacts(trial, [art["evaluation"], art["model"]], self.spec.artifacts)
             for step, value in result["curve"]:
                 if not math.isnan(value):
                     trial.report(value, int(step))

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import re
 import time
+from pathlib import Path
 from typing import Any
 
 import optuna
@@ -192,6 +193,21 @@ def counts(study: optuna.Study) -> dict[str, int]:
     for t in study.get_trials(deepcopy=False):
         result[t.state.name.lower()] += 1
     return result
+
+
+ARTIFACT_STORE = "optuna-artifacts"  # folder under the artifacts root that the dashboard serves
+
+
+def attach_artifacts(trial: optuna.trial.Trial, files: list[str], artifacts_root: str) -> None:
+    """Copy a trial's result files into the Optuna artifact store, for optuna-dashboard."""
+    from optuna.artifacts import FileSystemArtifactStore, upload_artifact
+
+    folder = Path(artifacts_root) / ARTIFACT_STORE
+    folder.mkdir(parents=True, exist_ok=True)
+    store = FileSystemArtifactStore(str(folder))
+    for path in files:
+        if Path(path).is_file():
+            upload_artifact(artifact_store=store, file_path=path, study_or_trial=trial)
 
 
 def trial_record(trial: FrozenTrial) -> dict[str, Any]:

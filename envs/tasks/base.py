@@ -50,6 +50,15 @@ class StepOutcome:
     inside: np.ndarray  # bool: end effector inside the target
 
 
+@dataclass(frozen=True)
+class Marker:
+    """A visual-only sphere for pictures of the task (a target the physics does not contain)."""
+
+    pos: np.ndarray
+    radius: float
+    rgba: tuple[float, float, float, float]
+
+
 class TaskSim:
     """n simulations of one task. Subclasses set the class attributes and the four hooks."""
 
@@ -134,6 +143,10 @@ class TaskSim:
     def task_diagnostics(self, i: int) -> dict[str, float]:
         """Task-specific behaviour diagnostics of simulation i's finished episode."""
         return {}
+
+    def markers(self, i: int) -> list[Marker]:
+        """Visual-only spheres showing simulation i's targets in rendered pictures."""
+        return []
 
     # ---------------------------------------------------------------- the control loop
     def reset(self, ids: np.ndarray | list[int] | None = None) -> np.ndarray:

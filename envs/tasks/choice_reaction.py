@@ -7,7 +7,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from envs.tasks.base import HCIEnv, StepOutcome, TaskSim, row_norm
+from envs.tasks.base import HCIEnv, Marker, StepOutcome, TaskSim, row_norm
 
 COLOURS = ("red", "green", "blue", "yellow")
 RGBA = ([0.9, 0.2, 0.2, 1], [0.2, 0.8, 0.3, 1], [0.2, 0.3, 0.9, 1], [0.9, 0.85, 0.2, 1])
@@ -142,6 +142,11 @@ class ChoiceReactionSim(TaskSim):
                 peak_force=float(peak),
             )
         return StepOutcome(success.astype(float), d, d, touched)
+
+    def markers(self, i: int) -> list[Marker]:
+        # the display: a lamp above the panel in the colour of the button to press
+        lamp = self.button_face.mean(axis=0) + [0.0, 0.0, 3.2 * self.button_spacing]
+        return [Marker(lamp, 0.03, tuple(RGBA[self.colour[i]]))]
 
     def task_diagnostics(self, i: int) -> dict[str, float]:
         trials = self.trials[i]

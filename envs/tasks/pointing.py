@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from envs.tasks.base import HCIEnv, StepOutcome, TaskSim, row_norm
+from envs.tasks.base import HCIEnv, Marker, StepOutcome, TaskSim, row_norm
 
 
 class PointingSim(TaskSim):
@@ -69,6 +69,11 @@ class PointingSim(TaskSim):
         for i in np.flatnonzero(ended) if ended.any() else ():
             self.end_trial(i, bool(success[i]), radius=float(self.radius[i]))
         return StepOutcome(success.astype(float), surface, surface, inside)
+
+    def markers(self, i: int) -> list[Marker]:
+        # green while the fingertip dwells inside, else orange
+        rgba = (0.2, 0.8, 0.3, 0.5) if self.dwell[i] else (0.95, 0.55, 0.1, 0.5)
+        return [Marker(self.target[i].copy(), float(self.radius[i]), rgba)]
 
 
 class PointingEnv(HCIEnv):

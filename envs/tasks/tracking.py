@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from envs.tasks.base import HCIEnv, StepOutcome, TaskSim, row_norm
+from envs.tasks.base import HCIEnv, Marker, StepOutcome, TaskSim, row_norm
 
 N_SINES = 2
 
@@ -62,6 +62,9 @@ class TrackingSim(TaskSim):
         surface = np.maximum(d - self.target_radius, 0.0)
         inside = d < self.target_radius
         return StepOutcome(inside.astype(float), surface, surface, inside)
+
+    def markers(self, i: int) -> list[Marker]:
+        return [Marker(self.target[i].copy(), self.target_radius, (0.95, 0.55, 0.1, 0.5))]
 
 
 class TrackingEnv(HCIEnv):

@@ -1,0 +1,104 @@
+"""Videos and key frames of a trained trial's evaluation episodes, rendered offscreen."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any
+
+import imageio.v2 as imageio
+import numpy as np
+from optuna.trial import FrozenTrial, TrialState
+
+from envs.rewards import RewardConfig
+from sweeper.errors import SweeperError
+from sweeper.spec import SweepSpec
+from sweeper.trial import ALGORITHMS, make_env
+
+FPS = 20  # one frame per control step (20 Hz)
+Progress = Callable[[int, int], None]  # (frames done, frames in all)
+
+
+class Policy:
+    """A completed trial's trained policy and a fresh evaluation env of its reward."""
+
+    def __init__(self, spec: SweepSpec, trial: FrozenTrial) -> None:
+        if trial.state != TrialState.COMPLETE:
+            raise SweeperError(
+                f"trial {trial.number} is {trial.state.name}; only completed trials have a "
+                "trained policy"
+            )
+        path = Path(trial.user_attrs.get("artifacts", {}).get("model", ""))
+        if not path.is_file():
+            raise SweeperError(
+                f"trial {trial.number}: trained model {str(path)!r} is missing; artifacts must "
+                "be on a folder this machine can read"
+            )
+        self.spec = spec
+        self.env = make_env(spec, RewardConfig.from_dict(trial.user_attrs["reward"]))
+        if not hasattr(self.env, "sim"):
+            raise SweeperError(
+                f"task {spec.task!r} is not a built-in task; videos need its MuJoCo simulation"
+            )
+        self.model = ALGORITHMS[spec.train.algorithm].load(path, device="cpu")
+
+    def steps(self, episode: int) -> Iterator[None]:
+        """Play evaluation episode `episode` (same seeds as the evaluation), one yield per step,
+        the first before any action."""
+        ev = self.spec.evaluation
+        obs, _ = self.env.reset(seed=ev.seed + episode)
+        yield
+        done = False
+        while not done:
+            action, _ = self.model.predict(obs, deterministic=ev.deterministic)
+            obs, _, terminated, truncated, _ = self.env.step(action)
+            done = terminated or truncated
+            yield
+
+    def length(self, episode: int) -> int:
+        """Frames of an episode (its steps + the start); the policy and env are deterministic."""
+        return sum(1 for _ in self.steps(episode))
+
+
+def record(
+    policy: Policy,
+    out: Path,
+    episodes: int = 1,
+    size: tuple[int, int] = (640, 480),
+    progress: Progress | None = None,
+) -> int:
+    """Render `episodes` evaluation episodes into an mp4 at 20 fps; returns the frame count."""
+    from envs.render import SimRenderer
+
+    total = sum(policy.length(e) for e in range(episodes))
+    out.parent.mkdir(parents=True, exist_ok=True)
+    renderer = SimRenderer(policy.env.sim, *size)
+    written = 0
+    tmp = out.with_name(out.stem + ".partial" + out.suffix)
+    with imageio.get_writer(tmp, fps=FPS, codec="libx264", quality=7) as writer:
+        for e in range(episodes):
+            for _ in policy.steps(e):
+                writer.append_data(renderer.frame())
+                written += 1
+                if progress and (written % 20 == 0 or written == total):
+                    progress(written, total)
+    renderer.close()
+    tmp.replace(out)
+    return written
+
+
+def key_frames(
+    policy: Policy, moments: tuple[float, ...] = (0.0, 0.5, 1.0), size: tuple[int, int] = (320, 240)
+) -> list[np.ndarray]:
+    """Pictures of the first evaluation episode at fractions of its length (start, middle, end)."""
+    from envs.render import SimRenderer
+
+    last = policy.length(0) - 1
+    wanted = {round(m * last): k for k, m in enumerate(moments)}
+    renderer = SimRenderer(policy.env.sim, *size)
+    frames: list[Any] = [None] * len(moments)
+    for t, _ in enumerate(policy.steps(0)):
+        if t in wanted:
+            frames[wanted[t]] = renderer.frame()
+    renderer.close()
+    return [f for f in frames if f is not None]
