@@ -5,8 +5,10 @@ TORCH_SPEC ?= torch==2.13.0
 PIP_TORCH_ARGS ?=
 MYO_SIM_SPEC ?= myo-sim==0.2.4
 BIN := $(VENV)/bin
+# Debian packages: offscreen MuJoCo rendering (EGL on Mesa) and Chromium for the report test
+SYSTEM_PACKAGES ?= chromium libegl1 libegl-mesa0 libgl1-mesa-dri
 
-.PHONY: venv test test-fast demo bench lint clean
+.PHONY: venv system-deps test test-fast demo bench lint clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -21,6 +23,14 @@ $(VENV)/.installed: pyproject.toml | $(BIN)/python
 	touch $@
 
 venv: $(VENV)/.installed
+
+system-deps:
+	@missing=$$(for p in $(SYSTEM_PACKAGES); do dpkg -s $$p >/dev/null 2>&1 || echo $$p; done); \
+	if [ -z "$$missing" ]; then echo "system packages present"; \
+	elif [ "$$(id -u)" != 0 ]; then echo "as root: apt-get install" $$missing; exit 1; \
+	else export DEBIAN_FRONTEND=noninteractive; \
+	  apt-get install -y -q --no-install-recommends $$missing \
+	  || { apt-get update -q && apt-get install -y -q --no-install-recommends $$missing; }; fi
 
 test: venv
 	$(BIN)/python -m pytest -q

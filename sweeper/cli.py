@@ -274,7 +274,7 @@ def _progress_bar(description: str) -> Any:
 @app.command()
 def report(
     study: str,
-    out: Path = typer.Option(..., "--out", help="Folder for index.html and the figures."),
+    out: str = typer.Option(..., "--out", help="Folder for index.html and the figures."),
     storage: str = StorageOpt,
     frames: bool = typer.Option(
         True, "--frames/--no-frames", help="Embed start/middle/end pictures per config."
@@ -285,17 +285,17 @@ def report(
 
     try:
         s, spec = load_study(study, open_storage(storage))
-        page = build(s, spec, out, frames, lambda msg: err.print(msg, highlight=False))
+        page = build(s, spec, Path(out), frames, lambda msg: err.print(msg, highlight=False))
     except SweeperError as exc:
         _fail(exc)
-    console.print(f"open {page}", highlight=False)
+    console.print(f"open {page}", highlight=False, soft_wrap=True)
 
 
 @app.command()
 def video(
     study: str,
     trial: int = typer.Argument(..., help="Trial number (see `sweeper results`)."),
-    out: Path = typer.Option(..., "--out", help="The mp4 file to write."),
+    out: str = typer.Option(..., "--out", help="The mp4 file to write."),
     episodes: int = typer.Option(1, "--episodes", min=1, help="Evaluation episodes to film."),
     storage: str = StorageOpt,
     width: int = typer.Option(640, "--width", min=16),
@@ -304,8 +304,8 @@ def video(
     """Film a trained trial's evaluation episodes (offscreen MuJoCo rendering, 20 fps)."""
     from sweeper.video import Policy, record
 
-    if out.suffix.lower() != ".mp4":
-        _fail(SweeperError(f"--out {str(out)!r}: the video is written as mp4; name it FILE.mp4"))
+    if Path(out).suffix.lower() != ".mp4":
+        _fail(SweeperError(f"--out {out!r}: the video is written as mp4; name it FILE.mp4"))
     try:
         s, spec = load_study(study, open_storage(storage))
         found = [t for t in s.get_trials(deepcopy=False) if t.number == trial]
@@ -318,14 +318,14 @@ def video(
             task = bar.add_task("video", total=None)
             n = record(
                 policy,
-                out,
+                Path(out),
                 episodes,
                 (width, height),
                 lambda done, total: bar.update(task, completed=done, total=total),
             )
     except SweeperError as exc:
         _fail(exc)
-    console.print(f"{out}: {n} frames, {episodes} episode(s)", highlight=False)
+    console.print(f"{out}: {n} frames, {episodes} episode(s)", highlight=False, soft_wrap=True)
 
 
 @app.command()
@@ -333,9 +333,7 @@ def dashboard(
     storage: str = StorageOpt,
     host: str = typer.Option("127.0.0.1", "--host", help="Address to bind (loopback by default)."),
     port: int = typer.Option(8080, "--port"),
-    artifacts: Path = typer.Option(
-        Path("runs"), "--artifacts", help="The sweeps' artifacts folder."
-    ),
+    artifacts: str = typer.Option("runs", "--artifacts", help="The sweeps' artifacts folder."),
 ) -> None:
     """Serve optuna-dashboard on the study storage with the artifact store of the sweeps."""
     from optuna.artifacts import FileSystemArtifactStore
@@ -347,7 +345,7 @@ def dashboard(
         store = open_storage(storage)
     except SweeperError as exc:
         _fail(exc)
-    artifact_dir = artifacts / ARTIFACT_STORE
+    artifact_dir = Path(artifacts) / ARTIFACT_STORE
     artifact_dir.mkdir(parents=True, exist_ok=True)
     console.print(
         f"optuna-dashboard on http://{host}:{port}/ for {redact(storage)} (Ctrl-C stops it)",

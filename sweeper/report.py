@@ -121,9 +121,7 @@ def config_figure(configs: list[dict[str, Any]], metric: str) -> Figure:
     for x, c in enumerate(rows):
         colour, marker = _style(c["params"])
         m = c["metrics"][metric]
-        ax.errorbar(
-            [x], [m["mean"]], yerr=[m["sem"]], fmt=marker, color=colour, ms=8, capsize=4
-        )
+        ax.errorbar([x], [m["mean"]], yerr=[m["sem"]], fmt=marker, color=colour, ms=8, capsize=4)
     ax.set_xticks(range(len(rows)), [label(c["params"]) for c in rows], rotation=40, ha="right")
     ax.set_ylabel(metric.replace("_", " "))
     ax.set_title(f"{metric.replace('_', ' ')} per reward configuration\n(mean ± SEM over seeds)")
@@ -137,7 +135,9 @@ def _legend(ax: Axes, models: set[str], rows: list[dict[str, Any]]) -> None:
     from matplotlib.lines import Line2D
 
     handles = [
-        Line2D([], [], color=EFFORT_COLOURS.get(m, "#9467bd"), marker="o", ls="", label=f"effort {m}")
+        Line2D(
+            [], [], color=EFFORT_COLOURS.get(m, "#9467bd"), marker="o", ls="", label=f"effort {m}"
+        )
         for m in EFFORT_COLOURS
         if m in models
     ]
@@ -275,7 +275,11 @@ def build(
     plans: list[tuple[str, dict[str, Any], Callable[[], Figure | None]]] = []
     for m in metrics:
         plans.append(
-            (f"config_{m}", {"kind": "per_config", "metric": m}, lambda m=m: config_figure(configs, m))
+            (
+                f"config_{m}",
+                {"kind": "per_config", "metric": m},
+                lambda m=m: config_figure(configs, m),
+            )
         )
     for w in (w for w in WEIGHTS if w in swept):
         if len({c["params"][w] for c in configs if c["params"][w] > 0}) < 2:
@@ -313,8 +317,16 @@ def build(
             continue
         points, bars = drawn(fig.axes[0])
         uri = _save(fig, figures_dir, name)
-        manifest.append({"name": name, **info, "points": points, "error_bars": bars,
-                         "png": f"figures/{name}.png", "svg": f"figures/{name}.svg"})
+        manifest.append(
+            {
+                "name": name,
+                **info,
+                "points": points,
+                "error_bars": bars,
+                "png": f"figures/{name}.png",
+                "svg": f"figures/{name}.svg",
+            }
+        )
         sections.append(f'<figure><img src="{uri}" alt="{html.escape(name)}"></figure>')
     (out / "figures.json").write_text(json.dumps(manifest, indent=1))
     pictures = _key_frames(study, spec, configs, say) if frames else {}
@@ -369,9 +381,9 @@ def _page(
             else "<td></td>"
             for m in metrics
         )
-        imgs = "".join(f'<img class="frame" src="{u}" alt="frame">' for u in pictures.get(
-            c["config_id"], []
-        ))
+        imgs = "".join(
+            f'<img class="frame" src="{u}" alt="frame">' for u in pictures.get(c["config_id"], [])
+        )
         rows.append(
             f"<tr><td>{esc(label(c['params']))}</td><td>{c['n_seeds']}</td>{cells}"
             + (f"<td>{imgs}</td>" if pictures else "")
@@ -401,10 +413,10 @@ pre {{ background: #f6f6f6; padding: 1em; }}
 <p>task <b>{esc(spec.task)}</b> on model <b>{esc(spec.model)}</b>, search {esc(spec.search)},
 objective {esc(spec.objective_metric)}; trials: {esc(head)}.</p>
 <h2>Figures</h2>
-{''.join(sections) or '<p>no completed trials yet</p>'}
+{"".join(sections) or "<p>no completed trials yet</p>"}
 <h2>Configurations (mean ± SEM over seeds)</h2>
 <table><tr><th>reward</th><th>seeds</th>{header}{frames_th}</tr>
-{''.join(rows)}
+{"".join(rows)}
 </table>
 {trace}
 </body></html>

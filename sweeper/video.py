@@ -88,7 +88,9 @@ def record(
 
 
 def key_frames(
-    policy: Policy, moments: tuple[float, ...] = (0.0, 0.5, 1.0), size: tuple[int, int] = (320, 240)
+    policy: Policy,
+    moments: tuple[float, ...] = (0.0, 0.5, 1.0),
+    size: tuple[int, int] = (320, 240),
 ) -> list[np.ndarray]:
     """Pictures of the first evaluation episode at fractions of its length (start, middle, end)."""
     from envs.render import SimRenderer
