@@ -91,7 +91,8 @@ def test_page_opens_in_headless_chromium_with_every_image_loaded(report, tmp_pat
         page.on("pageerror", lambda e: errors.append(str(e)))
         page.goto((report / "index.html").as_uri())
         page.wait_for_load_state("load")
-        images = page.evaluate("Array.from(document.images).map(i => i.complete && i.naturalWidth)")
+        loaded = "Array.from(document.images).map(i => i.complete && i.naturalWidth)"
+        images = page.evaluate(loaded)
         shot = tmp_path / "report.png"
         page.screenshot(path=str(shot), full_page=True)
         browser.close()
@@ -148,9 +149,7 @@ def test_dashboard_serves_the_study_and_its_artifacts_on_loopback(study):
                 time.sleep(0.5)
         (summary,) = summaries["study_summaries"]
         assert summary["study_name"] == "eff"
-        detail = json.load(
-            urllib.request.urlopen(f"{url}/{summary['study_id']}", timeout=10)
-        )
+        detail = json.load(urllib.request.urlopen(f"{url}/{summary['study_id']}", timeout=10))
         assert len(detail["trials"]) == 6
         names = {a["filename"] for t in detail["trials"] for a in t["artifacts"]}
         assert names == {"evaluation.json", "final_model.zip"}
