@@ -5,8 +5,9 @@ TORCH_SPEC ?= torch==2.13.0
 PIP_TORCH_ARGS ?=
 MYO_SIM_SPEC ?= myo-sim==0.2.4
 BIN := $(VENV)/bin
-# Debian packages: offscreen MuJoCo rendering (EGL on Mesa) and Chromium for the report test
-SYSTEM_PACKAGES ?= chromium libegl1 libegl-mesa0 libgl1-mesa-dri
+# Debian packages: offscreen MuJoCo rendering (EGL on Mesa); for the tests also Chromium (the
+# report page), shellcheck (SLURM template) and docker-compose (compose file validation)
+SYSTEM_PACKAGES ?= libegl1 libegl-mesa0 libgl1-mesa-dri chromium shellcheck docker-compose
 
 .PHONY: venv system-deps test test-fast demo bench lint clean
 

@@ -18,6 +18,8 @@ from sweeper import driver, results
 from sweeper.errors import SweeperError
 from sweeper.expand import expand, summary
 from sweeper.guideline import story
+from sweeper.service import JOB_ATTR, job_state
+from sweeper.service import cancel as cancel_job
 from sweeper.spec import load_spec, parse_spec
 from sweeper.store import counts, load_study, open_storage, redact
 
@@ -29,7 +31,9 @@ app = typer.Typer(
 console = Console()
 err = Console(stderr=True)
 DEFAULT_STORAGE = "sqlite:///sweeps.db"
-StorageOpt = typer.Option(DEFAULT_STORAGE, "--storage", help="Optuna RDB storage URL.")
+StorageOpt = typer.Option(
+    DEFAULT_STORAGE, "--storage", envvar="SWEEPER_STORAGE", help="Optuna RDB storage URL."
+)
 
 
 def _fail(exc: Exception) -> None:
@@ -72,15 +76,33 @@ def validate(file: str) -> None:
 def submit(
     file: str,
     address: str = typer.Option(None, help="Ray cluster address HOST:PORT (default: local)."),
-    storage: str = typer.Option(None, help="Storage URL (default: the spec's storage)."),
+    storage: str = typer.Option(
+        None, envvar="SWEEPER_STORAGE", help="Storage URL (default: the spec's storage)."
+    ),
     max_parallel: int = typer.Option(
         None, help="Trials at once (default: CPUs / cpus per trial)."
     ),
     extend: bool = typer.Option(False, help="Add new grid points or seeds to an existing study."),
+    cluster: str = typer.Option(
+        None, help="Run the driver on the cluster as a Ray Job: http://HEAD:8265."
+    ),
 ) -> None:
     """Run every trial of a sweep file and record it in the study."""
+    if cluster and address:
+        _fail(SweeperError("give --address (driver here) or --cluster (driver on the cluster)"))
     try:
         spec = load_spec(file)
+        if cluster:
+            from sweeper.service import submit_job
+
+            job = submit_job(spec, storage or spec.storage, cluster, extend)
+            console.print(
+                f"study {spec.study}: driver submitted as Ray Job {job} on {cluster}; `sweeper "
+                f"status {spec.study}` follows it, `sweeper cancel {spec.study}` stops it",
+                highlight=False,
+                soft_wrap=True,
+            )
+            return
         final = driver.submit(spec, storage, address, max_parallel, extend, _progress_printer())
     except SweeperError as exc:
         _fail(exc)
@@ -183,14 +205,33 @@ def status(study: str = typer.Argument(None), storage: str = StorageOpt) -> None
                 (t.value for t in s.get_trials(deepcopy=False) if t.value is not None),
                 default=None,
             )
+            job = s.user_attrs.get(JOB_ATTR)
             console.print(
                 f"{name} ({spec.task}, {spec.search}): "
                 + ", ".join(f"{k} {v}" for k, v in c.items())
-                + (f"; best {spec.objective_metric} {best:.3f}" if best is not None else ""),
+                + (f"; best {spec.objective_metric} {best:.3f}" if best is not None else "")
+                + (f"; job {job['job_id']} {job_state(s)}" if job else ""),
                 highlight=False,
+                soft_wrap=True,
             )
     except SweeperError as exc:
         _fail(exc)
+
+
+@app.command()
+def cancel(study: str, storage: str = StorageOpt) -> None:
+    """Stop a study submitted with --cluster: running trials are re-enqueued with their
+    checkpoints, so `sweeper resume` (or submitting again) continues it."""
+    try:
+        s, _ = load_study(study, open_storage(storage))
+        state = cancel_job(s)
+        c = counts(s)
+    except SweeperError as exc:
+        _fail(exc)
+    console.print(
+        f"study {study}: job {state}; {c['complete']} complete, {c['waiting']} waiting",
+        highlight=False,
+    )
 
 
 @app.command(name="results")

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import math
 import os
+import signal
+import threading
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -38,7 +40,8 @@ RAY_MAX_RETRIES = 3  # a trial whose worker process dies runs again, from its ch
 
 
 def trial_dir(spec: SweepSpec, config_id: str, seed: int) -> Path:
-    return Path(spec.artifacts) / spec.study / f"{config_id}-seed{seed}"
+    """Where a trial keeps its checkpoints and results (absolute: Ray workers run elsewhere)."""
+    return Path(spec.artifacts).resolve() / spec.study / f"{config_id}-seed{seed}"
 
 
 @ray.remote(max_retries=RAY_MAX_RETRIES)
@@ -324,7 +327,13 @@ def submit(
 
     With `stop_at`, no new trial starts once one reached that objective."""
     url = storage_url or spec.storage
-    trials = expand(spec) if spec.search == "grid" else []
+    study = prepare(spec, url, extend)
+    return _run(study, spec, url, address, max_parallel, progress, stop_at)
+
+
+def prepare(spec: SweepSpec, url: str, extend: bool = False) -> optuna.Study:
+    """The study of `spec` in the storage, created or checked against the stored spec (and
+    extended with `extend`), with its grid trials enqueued."""
     storage = open_storage(url)
     if study_exists(storage, spec.study):
         study, old = load_study(spec.study, storage)
@@ -332,8 +341,8 @@ def submit(
         save_spec(study, spec)
     else:
         study = create_study(spec, storage)
-    enqueue(study, trials)
-    return _run(study, spec, url, address, max_parallel, progress, stop_at)
+    enqueue(study, expand(spec) if spec.search == "grid" else [])
+    return study
 
 
 def resume(
@@ -350,6 +359,17 @@ def resume(
     return _run(study, spec, storage_url, address, max_parallel, progress)
 
 
+def stop_on_sigterm() -> None:
+    """SIGTERM (`sweeper cancel` of a Ray Job, SLURM's time-limit signal, `kill`) stops the
+    driver like Ctrl-C: running trials are re-enqueued and keep their checkpoints."""
+
+    def interrupt(signum: int, frame: Any) -> None:
+        raise KeyboardInterrupt
+
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, interrupt)
+
+
 def _run(
     study: optuna.Study,
     spec: SweepSpec,
@@ -362,6 +382,7 @@ def _run(
     driver = Driver(study, spec, url, max_parallel, progress, stop_at)
     driver.recover()
     started = start_ray(address, spec)
+    stop_on_sigterm()  # after ray.init, which installs its own SIGTERM handler
     try:
         return driver.run()
     finally:
@@ -369,4 +390,4 @@ def _run(
             ray.shutdown()
 
 
-__all__ = ["resume", "submit"]
+__all__ = ["prepare", "resume", "submit"]

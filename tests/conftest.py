@@ -71,46 +71,69 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-@pytest.fixture(scope="session")
-def ray_cluster():
-    """A Ray head of our own on 127.0.0.1, in its own process group; at the end the whole
-    group (head, raylet, workers) is stopped by its PID, leaving other Ray instances alone."""
-    ray_bin = Path(sys.executable).parent / "ray"
-    port = free_port()
-    head = subprocess.Popen(
+RAY = Path(sys.executable).parent / "ray"
+
+
+def start_ray_node(*args: str) -> subprocess.Popen:
+    """`ray start --block ARGS` in its own process group (so that it can be stopped by PID,
+    leaving other Ray instances alone), with the venv on PATH for job entrypoints."""
+    env = {
+        **os.environ,
+        "PYTHONPATH": str(ROOT),
+        "PATH": f"{RAY.parent}{os.pathsep}{os.environ.get('PATH', '')}",
+    }
+    return subprocess.Popen(
         [
-            str(ray_bin),
+            str(RAY),
             "start",
-            "--head",
             "--block",
-            f"--port={port}",
-            "--num-cpus=2",
-            "--include-dashboard=false",
             "--node-ip-address=127.0.0.1",
             "--disable-usage-stats",
+            f"--dashboard-agent-listen-port={free_port()}",
+            *args,
         ],
-        env={**os.environ, "PYTHONPATH": str(ROOT)},
+        env=env,
         start_new_session=True,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
     )
-    address = f"127.0.0.1:{port}"
-    deadline = time.time() + 60
+
+
+def wait_for_nodes(address: str, n: int, timeout: float = 90) -> None:
+    """Wait until the cluster at `address` has `n` alive nodes."""
+    deadline = time.time() + timeout
     while time.time() < deadline:
         status = subprocess.run(
-            [str(ray_bin), "status", f"--address={address}"], capture_output=True
+            [str(RAY), "status", f"--address={address}"], capture_output=True, text=True
         )
-        if status.returncode == 0:
-            break
+        if status.returncode == 0 and status.stdout.count("node_") >= n:
+            return
         time.sleep(1)
-    yield address
-    os.killpg(head.pid, signal.SIGTERM)
+    raise AssertionError(f"Ray at {address} did not get {n} nodes in {timeout} s")
+
+
+def stop_ray_node(node: subprocess.Popen, sig: int = signal.SIGTERM) -> None:
+    """Stop a node started by `start_ray_node` and everything in its process group."""
     try:
-        head.wait(timeout=20)
+        os.killpg(node.pid, sig)
+        node.wait(timeout=20)
     except subprocess.TimeoutExpired:
-        os.killpg(head.pid, signal.SIGKILL)
+        pass
+    except ProcessLookupError:
+        return
     time.sleep(1)
     try:
-        os.killpg(head.pid, signal.SIGKILL)  # anything of the group still alive
+        os.killpg(node.pid, signal.SIGKILL)  # anything of the group still alive
     except ProcessLookupError:
         pass
+
+
+@pytest.fixture(scope="session")
+def ray_cluster():
+    """A one-node Ray head of our own on 127.0.0.1 (2 CPUs), stopped by its PID at the end."""
+    port = free_port()
+    head = start_ray_node("--head", f"--port={port}", "--num-cpus=2", "--include-dashboard=false")
+    address = f"127.0.0.1:{port}"
+    wait_for_nodes(address, 1)
+    yield address
+    stop_ray_node(head)

@@ -78,7 +78,7 @@ def test_page_is_self_contained_and_lists_every_config(report):
 
 def test_page_opens_in_headless_chromium_with_every_image_loaded(report, tmp_path):
     if not CHROMIUM.exists():
-        if os.environ.get("REQUIRE_BROWSER"):
+        if os.environ.get("REQUIRE_SYSTEM_DEPS"):
             pytest.fail("Chromium is missing: `make system-deps` installs it")
         pytest.skip("Chromium not installed (make system-deps)")
     from playwright.sync_api import sync_playwright

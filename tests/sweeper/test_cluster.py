@@ -1,0 +1,133 @@
+"""A real two-node Ray cluster on loopback: trials on both nodes, a killed node, Ray Jobs."""
+
+import os
+import re
+import signal
+import subprocess
+import time
+
+import optuna
+import pytest
+
+from sweeper.store import open_storage
+from tests.conftest import (
+    ROOT,
+    SWEEPER,
+    free_port,
+    run_cli,
+    start_ray_node,
+    stop_ray_node,
+    wait_for_nodes,
+    write_spec,
+)
+
+
+@pytest.fixture(scope="module")
+def head():
+    """A head with 1 CPU and the job service (dashboard), stopped by its PID at the end."""
+    port, dashboard = free_port(), free_port()
+    node = start_ray_node(
+        "--head",
+        f"--port={port}",
+        "--num-cpus=1",
+        "--include-dashboard=true",
+        "--dashboard-host=127.0.0.1",
+        f"--dashboard-port={dashboard}",
+    )
+    address = f"127.0.0.1:{port}"
+    wait_for_nodes(address, 1)
+    yield {"address": address, "jobs": f"http://127.0.0.1:{dashboard}"}
+    stop_ray_node(node)
+
+
+@pytest.fixture
+def second_node(head):
+    """A second node with its own CPU; the test may kill it."""
+    node = start_ray_node(f"--address={head['address']}", "--num-cpus=1")
+    wait_for_nodes(head["address"], 2)
+    yield node
+    stop_ray_node(node)
+
+
+def trials(db, study):
+    return optuna.load_study(study_name=study, storage=open_storage(f"sqlite:///{db}")).trials
+
+
+def node_ids(ts):
+    return {re.search(r"\((\w+)\)", t.user_attrs["node"]).group(1) for t in ts}
+
+
+def test_trials_run_on_both_nodes(tmp_path, head, second_node):
+    db = tmp_path / "two.db"
+    path = write_spec(tmp_path, study="two", seeds=2, steps=2048)
+    run_cli(
+        "submit", path, "--address", head["address"], "--storage", f"sqlite:///{db}", check=True
+    )
+    done = trials(db, "two")
+    assert [t.state.name for t in done] == ["COMPLETE"] * 8
+    assert len(node_ids(done)) == 2  # one CPU per node: both nodes trained
+
+
+def test_killing_the_second_node_mid_trial_still_completes(tmp_path, head, second_node):
+    db = tmp_path / "kill.db"
+    path = write_spec(tmp_path, study="kill", seeds=1, steps=12288, checkpoint=2048)
+    cmd = ("submit", path, "--address", head["address"], "--storage", f"sqlite:///{db}")
+    driver = subprocess.Popen(
+        [*SWEEPER, *map(str, cmd)],
+        cwd=ROOT,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    # wait until both nodes train (2 trials running), then kill the second node's raylet
+    deadline = time.time() + 120
+    while time.time() < deadline:
+        try:
+            if sum(t.state.name == "RUNNING" for t in trials(db, "kill")) == 2:
+                break
+        except KeyError:
+            pass
+        time.sleep(0.5)
+    time.sleep(4)  # into training, past the first checkpoint of some trials
+    stop_ray_node(second_node, signal.SIGKILL)
+    out, err = driver.communicate(timeout=600)
+    assert driver.returncode == 0, err
+    done = trials(db, "kill")
+    assert sorted(t.state.name for t in done) == ["COMPLETE"] * 4, out
+    keys = [(t.user_attrs["config_id"], t.user_attrs["seed"]) for t in done]
+    assert len(set(keys)) == 4  # each config once
+    # the trial of the dead node ran again on the head, from its last checkpoint
+    assert any(t.user_attrs["resumed_from"] > 0 for t in done)
+    assert all(t.user_attrs["steps"] == 12288 for t in done)
+
+
+def test_cluster_job_completes_and_cancel_stops_it_cleanly(tmp_path, head):
+    db = tmp_path / "job.db"
+    storage = f"sqlite:///{db}"
+    quick = write_spec(tmp_path, study="job_quick", steps=1024)
+    proc = run_cli("submit", quick, "--cluster", head["jobs"], "--storage", storage, check=True)
+    assert "Ray Job raysubmit_" in proc.stdout
+    line = wait_status("job_quick", storage, "SUCCEEDED")
+    assert "complete 4" in line
+    # a longer sweep: cancel while trials run; they go back to the queue, none is lost
+    slow = write_spec(tmp_path, study="job_slow", steps=40960, checkpoint=2048)
+    run_cli("submit", slow, "--cluster", head["jobs"], "--storage", storage, check=True)
+    wait_status("job_slow", storage, "RUNNING", "running 1")
+    proc = run_cli("cancel", "job_slow", "--storage", storage, check=True)
+    assert "job STOPPED" in proc.stdout
+    states = [t.state.name for t in trials(db, "job_slow")]
+    assert "RUNNING" not in states and states.count("WAITING") == 4
+    refused = run_cli("cancel", "job_slow", "--storage", f"sqlite:///{tmp_path / 'none.db'}")
+    assert refused.returncode == 2
+
+
+def wait_status(study, storage, *wanted, timeout=240):
+    deadline = time.time() + timeout
+    line = ""
+    while time.time() < deadline:
+        line = run_cli("status", study, "--storage", storage).stdout
+        if all(w in line for w in wanted):
+            return line
+        time.sleep(2)
+    raise AssertionError(f"status of {study} never showed {wanted}: {line}")
