@@ -25,6 +25,7 @@ import optuna  # noqa: E402
 from matplotlib.axes import Axes  # noqa: E402
 from matplotlib.container import BarContainer, ErrorbarContainer  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
+from matplotlib.ticker import NullFormatter  # noqa: E402
 from optuna.trial import TrialState  # noqa: E402
 
 from sweeper import results  # noqa: E402
@@ -172,6 +173,9 @@ def sensitivity_figure(configs: list[dict[str, Any]], weight: str, metric: str) 
             label=name,
         )
     ax.set_xscale("log")
+    values = sorted({c["params"][weight] for rows in lines.values() for c in rows})
+    ax.set_xticks(values, [f"{v:g}" for v in values])
+    ax.xaxis.set_minor_formatter(NullFormatter())
     ax.set_xlabel(weight.replace("_", " ") + " (log)")
     ax.set_ylabel(metric.replace("_", " "))
     ax.set_title(f"{metric.replace('_', ' ')} against {weight.replace('_', ' ')}")
