@@ -6,14 +6,18 @@ study name and the storage URL.
 
 from __future__ import annotations
 
+import functools
+import logging
 import re
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import optuna
 from optuna.distributions import BaseDistribution, CategoricalDistribution, FloatDistribution
 from optuna.trial import FrozenTrial, TrialState
+from sqlalchemy import exc as sa_exc
 from sqlalchemy.engine import make_url
 
 from envs.rewards import DISTANCE_KINDS, EFFORT_MODELS
@@ -24,6 +28,10 @@ from sweeper.spec import Choice, LogUniform, SweepSpec, Uniform, parse_spec
 optuna.logging.set_verbosity(optuna.logging.WARNING)
 
 SQLITE_BUSY_TIMEOUT_S = 60
+RETRY_ATTEMPTS = 7  # waits 0.5, 1, 2, 4, 8, 16 s: a database restart of up to ~30 s
+RETRY_FIRST_WAIT_S = 0.5
+APPLICATION_NAME = "reward-sweeper"  # how our PostgreSQL connections name themselves
+log = logging.getLogger(__name__)
 WIDE = FloatDistribution(0.0, 1e9)
 OPEN_ATTEMPTS = 5
 # what SQLAlchemy says when two processes create a fresh database's tables at once
@@ -57,19 +65,78 @@ def _password(url: str) -> str | None:
         return None
 
 
+def _connection_lost(exc: BaseException) -> bool:
+    """True when an error (or what caused it) is the database connection failing."""
+    seen: BaseException | None = exc
+    while seen is not None:
+        if isinstance(seen, (sa_exc.OperationalError, sa_exc.InterfaceError)):
+            return True
+        if isinstance(seen, sa_exc.DBAPIError) and seen.connection_invalidated:
+            return True
+        seen = seen.__cause__ or seen.__context__
+    return False
+
+
+def _retrying(name: str, method: Callable[..., Any]) -> Callable[..., Any]:
+    @functools.wraps(method)
+    def call(self: optuna.storages.RDBStorage, *args: Any, **kwargs: Any) -> Any:
+        for attempt in range(RETRY_ATTEMPTS):
+            try:
+                return method(self, *args, **kwargs)
+            except optuna.exceptions.UpdateFinishedTrialError:
+                # a retried state change whose first try committed before the connection broke
+                if attempt > 0 and name == "set_trial_state_values":
+                    return True
+                raise
+            except Exception as exc:
+                if attempt + 1 == RETRY_ATTEMPTS or not _connection_lost(exc):
+                    raise
+                wait = RETRY_FIRST_WAIT_S * 2**attempt
+                log.warning(
+                    "storage %s failed (%s); retrying in %.1f s",
+                    name,
+                    redact(str(exc).splitlines()[0]),
+                    wait,
+                )
+                time.sleep(wait)
+        raise AssertionError("unreachable")
+
+    return call
+
+
+class RetryingRDBStorage(optuna.storages.RDBStorage):
+    """RDB storage whose every operation is retried with exponential backoff when the database
+    connection drops (a restarted server, a killed backend, a network blip). Reads and updates
+    are safe to repeat; a state change that did commit before the error is recognised."""
+
+
+# the storage API, plus the internals that Optuna's caching layer calls directly
+_INTERNAL = ("_create_new_trial", "_set_trial_param", "_get_trials", "_get_best_trial_id")
+for _name in [*dir(optuna.storages.BaseStorage), *_INTERNAL]:
+    _method = getattr(optuna.storages.RDBStorage, _name, None)
+    if callable(_method) and (not _name.startswith("_") or _name in _INTERNAL):
+        if _name not in ("remove_session", "check_trial_is_updatable"):
+            setattr(RetryingRDBStorage, _name, _retrying(_name, _method))
+
+
 def open_storage(url: str) -> optuna.storages.RDBStorage:
-    """RDB storage for a URL; SQLite gets a generous busy timeout."""
+    """RDB storage for a URL, retrying dropped connections; SQLite gets a generous busy
+    timeout, PostgreSQL checks pooled connections before use."""
     kwargs: dict[str, Any] = {}
     if url.startswith("sqlite"):
         kwargs = {"connect_args": {"timeout": SQLITE_BUSY_TIMEOUT_S}}
     else:
         kwargs = {"pool_pre_ping": True}
+        if url.startswith("postgresql"):
+            kwargs["connect_args"] = {"application_name": APPLICATION_NAME}
     for attempt in range(OPEN_ATTEMPTS):
         try:
-            return optuna.storages.RDBStorage(url, engine_kwargs=kwargs)
+            return RetryingRDBStorage(url, engine_kwargs=kwargs)
         except Exception as exc:
-            # two processes creating a fresh database race on its schema: try again
-            if attempt + 1 < OPEN_ATTEMPTS and any(m in str(exc) for m in SCHEMA_RACE):
+            # two processes creating a fresh database race on its schema, or the connection
+            # dropped while checking it: try again
+            again = any(m in str(exc) for m in SCHEMA_RACE) or _connection_lost(exc)
+            if attempt + 1 < OPEN_ATTEMPTS and again:
                 time.sleep(0.2 * (attempt + 1))
                 continue
             raise StoreError(describe_failure(url, exc)) from None

@@ -1,14 +1,19 @@
 """Storage URLs: redaction, clear connection errors, and a real sweep on PostgreSQL."""
 
 import json
+import os
+import subprocess
+import sys
+import threading
 import uuid
 
 import optuna
 import pytest
 
 from sweeper.errors import StoreError
-from sweeper.store import open_storage, redact
-from tests.conftest import run_cli, write_spec
+from sweeper.store import APPLICATION_NAME, open_storage, redact
+from tests.conftest import ROOT, run_cli, write_spec
+from tests.helpers.store_worker import N_CONFIGS, value_of
 
 PG = "postgresql+psycopg://postgres@127.0.0.1:5432/test"
 
@@ -43,7 +48,10 @@ def pg_study():
         pytest.skip(f"PostgreSQL is not running: {exc}")
     name = f"pg_{uuid.uuid4().hex[:8]}"
     yield name
-    optuna.delete_study(study_name=name, storage=open_storage(PG))
+    try:
+        optuna.delete_study(study_name=name, storage=open_storage(PG))
+    except KeyError:  # the test failed before creating it
+        pass
 
 
 def test_sweep_on_postgresql(tmp_path, ray_cluster, pg_study):
@@ -56,3 +64,63 @@ def test_sweep_on_postgresql(tmp_path, ray_cluster, pg_study):
     )
     assert [t["state"] for t in out["trials"]] == ["COMPLETE", "COMPLETE"]
     assert all("success_rate" in t["metrics"] for t in out["trials"])
+
+
+def test_eight_processes_enqueue_and_complete_400_trials_on_postgresql(pg_study):
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    script = [sys.executable, "-m", "tests.helpers.store_worker", PG, pg_study, "--of", "8"]
+    procs = [
+        subprocess.Popen(
+            [*script, "--index", str(k)], cwd=ROOT, env=env, stderr=subprocess.PIPE, text=True
+        )
+        for k in range(8)
+    ]
+    errors = [p.communicate(timeout=600)[1] for p in procs]
+    assert [p.returncode for p in procs] == [0] * 8, "\n".join(errors)
+    trials = optuna.load_study(study_name=pg_study, storage=open_storage(PG)).trials
+    keys = [(t.user_attrs["config_id"], t.user_attrs["seed"]) for t in trials]
+    workers = {t.user_attrs["completed_by"] for t in trials}
+    print(
+        f"{len(trials)} trials, {len(set(keys))} distinct, completed by {len(workers)} processes"
+    )
+    assert len(trials) == N_CONFIGS and len(set(keys)) == N_CONFIGS  # none lost, no duplicate
+    assert all(t.state.name == "COMPLETE" for t in trials)
+    assert all(t.value == value_of(t.params) for t in trials)
+    assert len(workers) > 1
+
+
+def test_sweep_survives_dropped_database_connections(tmp_path, ray_cluster, pg_study):
+    """A thread keeps terminating the sweeper's PostgreSQL connections while the sweep runs."""
+    killer = optuna.storages.RDBStorage(PG).engine
+    stop = threading.Event()
+    killed = []
+
+    def drop_connections():
+        import sqlalchemy
+
+        while not stop.wait(0.3):
+            with killer.connect() as c:
+                rows = c.execute(
+                    sqlalchemy.text(
+                        "SELECT pg_terminate_backend(pid) FROM pg_stat_activity "
+                        "WHERE application_name = :name"
+                    ),
+                    {"name": APPLICATION_NAME},
+                ).fetchall()
+                killed.extend(r[0] for r in rows if r[0])
+
+    path = write_spec(tmp_path, study=pg_study, steps=2048)
+    thread = threading.Thread(target=drop_connections, daemon=True)
+    thread.start()
+    try:
+        proc = run_cli("submit", path, "--storage", PG, "--address", ray_cluster)
+    finally:
+        stop.set()
+        thread.join()
+    retries = proc.stderr.count("retrying in")
+    print(f"terminated {len(killed)} connections; the driver retried {retries} operations")
+    assert proc.returncode == 0, proc.stderr
+    assert len(killed) >= 3  # the sweep really lost its connections, several times
+    trials = optuna.load_study(study_name=pg_study, storage=open_storage(PG)).trials
+    assert sorted(t.state.name for t in trials) == ["COMPLETE"] * 4
+    assert len({(t.user_attrs["config_id"], t.user_attrs["seed"]) for t in trials}) == 4
