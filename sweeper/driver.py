@@ -195,6 +195,7 @@ class Driver:
                 "node",
                 "artifacts",
                 "resumed_from",
+                "attempts",
             ):
                 trial.set_user_attr(field, result[field])
             art = result["artifacts"]

@@ -39,6 +39,7 @@ PPO_DEFAULTS = {
 }
 CHECKPOINT = "checkpoint.zip"
 CURVE = "curve.json"
+ATTEMPTS = "attempts.json"
 
 Reporter = Callable[[int, float], bool]  # (step, objective) -> should the trial be pruned
 
@@ -143,6 +144,9 @@ class TrialCallback(BaseCallback):
                 raise TrialPruned(f"pruned at step {steps}")
         return True
 
+    def _on_rollout_end(self) -> None:
+        self.runner.note_progress(self.num_timesteps)
+
 
 class TrialRunner:
     """Trains and evaluates one (reward, seed) in its artifact folder."""
@@ -162,6 +166,13 @@ class TrialRunner:
         self.report = report
         self.curve: list[list[float]] = []
         self.start_steps = 0
+        self.attempts: list[list[int]] = []
+
+    def note_progress(self, steps: int) -> None:
+        """Record how far this attempt trained (`attempts.json`: [start, reached] per run of
+        the trial), so that the work lost to interruptions can be counted."""
+        self.attempts[-1][1] = steps
+        (self.dir / ATTEMPTS).write_text(json.dumps(self.attempts))
 
     def next_multiple(self, every: int) -> int:
         return (self.start_steps // every + 1) * every
@@ -171,6 +182,7 @@ class TrialRunner:
         model.save(tmp)
         os.replace(tmp, self.dir / CHECKPOINT)
         (self.dir / CURVE).write_text(json.dumps(self.curve))
+        self.note_progress(int(model.num_timesteps))
 
     def intermediate(self, model: Any, steps: int) -> bool:
         """Evaluate at a checkpoint of the learning curve; True when the trial should stop."""
@@ -210,6 +222,10 @@ class TrialRunner:
                 verbose=0,
                 **kwargs,
             )
+        if (self.dir / ATTEMPTS).exists():
+            self.attempts = json.loads((self.dir / ATTEMPTS).read_text())
+        self.attempts.append([self.start_steps, self.start_steps])
+        self.note_progress(self.start_steps)
         remaining = spec.train.total_timesteps - self.start_steps
         try:
             if remaining > 0:
@@ -248,6 +264,7 @@ class TrialRunner:
             "curve": self.curve,
             "steps": int(model.num_timesteps),
             "resumed_from": self.start_steps,
+            "attempts": self.attempts,
             "wall_s": time.time() - t0,
             "cpu_s": time.process_time() - c0,
             "node": socket.gethostname(),

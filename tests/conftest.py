@@ -4,11 +4,17 @@ import socket
 import subprocess
 import sys
 import time
+import uuid
 from pathlib import Path
 
+import optuna
 import pytest
 
+from sweeper.errors import StoreError
+from sweeper.store import open_storage
+
 ROOT = Path(__file__).resolve().parents[1]
+PG = "postgresql+psycopg://postgres@127.0.0.1:5432/test"  # the machine's PostgreSQL
 SWEEPER = [sys.executable, "-m", "sweeper.cli"]
 
 TINY = """\
@@ -137,3 +143,18 @@ def ray_cluster():
     wait_for_nodes(address, 1)
     yield address
     stop_ray_node(head)
+
+
+@pytest.fixture
+def pg_study():
+    """A fresh study name on the machine's PostgreSQL, deleted afterwards."""
+    try:
+        open_storage(PG)
+    except StoreError as exc:  # pragma: no cover - .ci/run starts PostgreSQL
+        pytest.skip(f"PostgreSQL is not running: {exc}")
+    name = f"pg_{uuid.uuid4().hex[:8]}"
+    yield name
+    try:
+        optuna.delete_study(study_name=name, storage=open_storage(PG))
+    except KeyError:  # the test failed before creating it
+        pass

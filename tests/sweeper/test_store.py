@@ -5,17 +5,14 @@ import os
 import subprocess
 import sys
 import threading
-import uuid
 
 import optuna
 import pytest
 
 from sweeper.errors import StoreError
 from sweeper.store import APPLICATION_NAME, open_storage, redact
-from tests.conftest import ROOT, run_cli, write_spec
+from tests.conftest import PG, ROOT, run_cli, write_spec
 from tests.helpers.store_worker import N_CONFIGS, value_of
-
-PG = "postgresql+psycopg://postgres@127.0.0.1:5432/test"
 
 
 def test_redact_hides_passwords():
@@ -38,20 +35,6 @@ def test_cli_storage_error_exits_2_without_password(tmp_path):
     proc = run_cli("status", "--storage", "postgresql+psycopg://bob:hunter2@127.0.0.1:1/x")
     assert proc.returncode == 2
     assert "hunter2" not in proc.stderr + proc.stdout and "port 1" in proc.stderr
-
-
-@pytest.fixture
-def pg_study():
-    try:
-        open_storage(PG)
-    except StoreError as exc:  # pragma: no cover - .ci/run starts PostgreSQL
-        pytest.skip(f"PostgreSQL is not running: {exc}")
-    name = f"pg_{uuid.uuid4().hex[:8]}"
-    yield name
-    try:
-        optuna.delete_study(study_name=name, storage=open_storage(PG))
-    except KeyError:  # the test failed before creating it
-        pass
 
 
 def test_sweep_on_postgresql(tmp_path, ray_cluster, pg_study):
