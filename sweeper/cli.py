@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import optuna
 import typer
 from rich.console import Console
 from rich.table import Table
@@ -185,11 +186,16 @@ def explain(study: str, storage: str = StorageOpt) -> None:
 def studies(storage: str = StorageOpt) -> None:
     """List the studies in a storage."""
     try:
-        summaries = open_storage(storage).get_all_studies()
+        summaries = [
+            (s.study_name, s.n_trials)
+            for s in optuna.get_all_study_summaries(
+                open_storage(storage), include_best_trial=False
+            )
+        ]
     except SweeperError as exc:
         _fail(exc)
-    for s in summaries:
-        console.print(f"{s.study_name}  trials={s.n_trials}", highlight=False)
+    for name, n in summaries:
+        console.print(f"{name}  trials={n}", highlight=False)
 
 
 @app.command()

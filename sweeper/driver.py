@@ -96,7 +96,8 @@ def warm_workers(n: int, cpus: float) -> None:
 def check_same_spec(old: SweepSpec, new: SweepSpec, extend: bool) -> None:
     """Refuse a different spec under an existing study name, unless --extend only adds to it."""
     a, b = old.model_dump(mode="json"), new.model_dump(mode="json")
-    differ = sorted(k for k in a if a[k] != b[k])
+    # where the study is stored is not part of the experiment
+    differ = sorted(k for k in a if a[k] != b[k] and k != "storage")
     if not differ:
         return
     growable = {"reward", "seeds"}

@@ -177,7 +177,10 @@ def create_study(spec: SweepSpec, storage: optuna.storages.BaseStorage) -> optun
 
 
 def save_spec(study: optuna.Study, spec: SweepSpec) -> None:
-    study.set_user_attr("spec", spec.model_dump(mode="json"))
+    """Store the spec with the study (so resume needs only its name), password redacted."""
+    data = spec.model_dump(mode="json")
+    data["storage"] = redact(data["storage"])
+    study.set_user_attr("spec", data)
 
 
 def load_study(name: str, storage: optuna.storages.BaseStorage) -> tuple[optuna.Study, SweepSpec]:
