@@ -1,7 +1,8 @@
 """Trainings until the first reward configuration reaches the success target:
 guideline procedure vs random vs TPE search over the same space (pointing, choice reaction).
 
-    python benchmarks/tuner_efficiency.py [--json] [--reps 3] [--budget 4] [--steps 350000] [--tasks T]
+    python benchmarks/tuner_efficiency.py [--json] [--reps 3] [--budget 4] [--steps 350000]
+        [--tasks T]
 
 Every training is a real PPO training on the `arm` model (one seed, `--steps` steps) run by
 the sweeper's trial runner. guideline: `search: guideline` from its own start;

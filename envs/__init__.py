@@ -20,6 +20,8 @@ GYM_IDS = {
     "pointing": "hci/Pointing-v0",
     "tracking": "hci/Tracking-v0",
     "choice_reaction": "hci/ChoiceReaction-v0",
+    "typing": "hci/Typing-v0",
+    "remote_control": "hci/RemoteControl-v0",
 }
 
 

@@ -25,10 +25,10 @@ class SimRenderer:
         self.renderer = mujoco.Renderer(m, height, width)
         self.camera = mujoco.MjvCamera()
         arm = sim.arm
-        # look from the front-right at the space between shoulder and workspace
+        # look from the front-right (camera at +x, -y) at shoulder and workspace
         self.camera.lookat[:] = (arm.shoulder + arm.workspace_center) / 2 - [0, 0, 0.1]
         self.camera.distance = 1.6
-        self.camera.azimuth = 125.0
+        self.camera.azimuth = 145.0
         self.camera.elevation = -20.0
         self.options = mujoco.MjvOption()
         self.options.flags[mujoco.mjtVisFlag.mjVIS_TENDON] = True

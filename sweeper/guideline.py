@@ -15,7 +15,13 @@ from sweeper.expand import canonical_reward
 
 ONE_SHOT = "one_shot"  # the bonus ends a trial (pointing, choice reaction, typing)
 PER_STEP = "per_step"  # the bonus can be earned every step (tracking, remote control)
-BONUS_KIND = {"pointing": ONE_SHOT, "choice_reaction": ONE_SHOT, "tracking": PER_STEP}
+BONUS_KIND = {
+    "pointing": ONE_SHOT,
+    "choice_reaction": ONE_SHOT,
+    "typing": ONE_SHOT,
+    "tracking": PER_STEP,
+    "remote_control": PER_STEP,
+}
 
 
 @dataclass(frozen=True)

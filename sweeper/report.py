@@ -36,7 +36,7 @@ TASK_METRICS = {
     "pointing": ("success_rate", "completion_time"),
     "choice_reaction": ("success_rate", "completion_time"),
     "tracking": ("mean_distance", "time_inside"),
-    "typing": ("cer",),
+    "typing": ("cer", "success_rate"),
     "remote_control": ("success_rate", "mean_distance"),
 }
 WEIGHTS = ("bonus_weight", "distance_weight", "effort_weight")

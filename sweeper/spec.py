@@ -24,12 +24,14 @@ from envs.errors import nearest
 from envs.rewards import DISTANCE_KINDS, EFFORT_MODELS
 from sweeper.errors import SpecError
 
-BUILTIN_TASKS = ("pointing", "tracking", "choice_reaction")
+BUILTIN_TASKS = ("pointing", "tracking", "choice_reaction", "typing", "remote_control")
 BUILTIN_MODELS = ("arm", "mobl26")
 MAIN_METRIC = {
     "pointing": "success_rate",
     "tracking": "time_inside",
     "choice_reaction": "success_rate",
+    "typing": "success_rate",  # keys typed correctly; the report also shows the CER
+    "remote_control": "success_rate",  # car parked in the target at the end
 }
 WEIGHT_FIELDS = ("bonus_weight", "distance_weight", "effort_weight")
 NAME_FIELDS = {"distance_kind": DISTANCE_KINDS, "effort_model": EFFORT_MODELS}
@@ -99,6 +101,7 @@ class EvaluationSpec(Strict):
     episodes: int = Field(5, gt=0)
     seed: int = 12345
     deterministic: bool = True
+    task_kwargs: dict[str, Any] = {}  # override the env's for evaluation (typing: phrase: true)
 
 
 class ResourcesSpec(Strict):

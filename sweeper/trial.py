@@ -52,15 +52,17 @@ class TrialPruned(SweeperError):
     """The pruner stopped the trial on its intermediate objective."""
 
 
-def make_env(spec: SweepSpec, reward: RewardConfig) -> gym.Env:
-    """One env of the spec's task: built-in name, `package.module:EnvClass` or gymnasium id."""
+def make_env(spec: SweepSpec, reward: RewardConfig, evaluation: bool = False) -> gym.Env:
+    """One env of the spec's task: built-in name, `package.module:EnvClass` or gymnasium id;
+    an evaluation env takes `evaluation.task_kwargs` over the task's."""
+    kwargs = {**spec.task_kwargs, **(spec.evaluation.task_kwargs if evaluation else {})}
     if spec.task in BUILTIN_TASKS:
-        return envs.make(spec.task, model=spec.model, reward=reward, **spec.task_kwargs)
+        return envs.make(spec.task, model=spec.model, reward=reward, **kwargs)
     if ":" in spec.task:
         module, _, name = spec.task.partition(":")
         env_class = getattr(importlib.import_module(module), name)
-        return env_class(reward=reward, **spec.task_kwargs)
-    return gym.make(spec.task, reward=reward, **spec.task_kwargs).unwrapped
+        return env_class(reward=reward, **kwargs)
+    return gym.make(spec.task, reward=reward, **kwargs).unwrapped
 
 
 def make_vec_env(spec: SweepSpec, reward: RewardConfig, seed: int) -> VecEnv:
@@ -201,7 +203,7 @@ class TrialRunner:
         t0, c0 = time.time(), time.process_time()
         spec = self.spec
         venv = make_vec_env(spec, self.reward, self.seed)
-        self.eval_env = make_env(spec, self.reward)
+        self.eval_env = make_env(spec, self.reward, evaluation=True)
         algorithm = ALGORITHMS[spec.train.algorithm]
         checkpoint = self.dir / CHECKPOINT
         resumed = checkpoint.exists()

@@ -35,7 +35,8 @@ class Policy:
                 "be on a folder this machine can read"
             )
         self.spec = spec
-        self.env = make_env(spec, RewardConfig.from_dict(trial.user_attrs["reward"]))
+        reward = RewardConfig.from_dict(trial.user_attrs["reward"])
+        self.env = make_env(spec, reward, evaluation=True)
         if not hasattr(self.env, "sim"):
             raise SweeperError(
                 f"task {spec.task!r} is not a built-in task; videos need its MuJoCo simulation"

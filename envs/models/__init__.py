@@ -33,6 +33,7 @@ class ArmModel:
     start_qpos: np.ndarray | None = None
     work_joints: tuple[str, ...] = field(default_factory=tuple)  # shoulder/elbow joints for EJK
     side: str = "right"
+    midline_y: float | None = None  # the body's mirror plane y = midline_y (two-hand tasks)
 
     @property
     def workspace_center(self) -> np.ndarray:
@@ -51,6 +52,7 @@ def _arm() -> ArmModel:
         workspace_high=shoulder + np.array([0.55, 0.15, 0.2]),
         start_qpos=np.zeros(3),
         work_joints=("shoulder_flex", "shoulder_abd", "elbow_flex"),
+        midline_y=0.17,  # the torso's centre
     )
 
 
@@ -124,3 +126,76 @@ def load_model(model: str | dict | ArmModel) -> ArmModel:
     if model not in BUILTIN:
         raise unknown_name("model", model, BUILTIN)
     return BUILTIN[model]()
+
+
+def moving_root(spec: mujoco.MjSpec, site_name: str) -> str:
+    """The outermost body with a joint above a site: its subtree is the moving arm."""
+    body = spec.site(site_name).parent
+    root = body
+    while body is not None and body.name != "world":
+        if body.joints:
+            root = body
+        body = body.parent
+    return root.name
+
+
+def _mirror_quat(q: Any) -> list[float]:
+    """A rotation seen in a mirror across the x-z plane: (w, x, y, z) -> (w, -x, y, -z)."""
+    return [q[0], -q[1], q[2], -q[3]]
+
+
+def _mirror_subtree(body: mujoco.MjsBody, is_root: bool) -> None:
+    if not is_root:
+        body.pos = [body.pos[0], -body.pos[1], body.pos[2]]
+    body.quat = _mirror_quat(body.quat)
+    for j in body.joints:
+        a = j.axis
+        if j.type == mujoco.mjtJoint.mjJNT_SLIDE:
+            j.axis = [a[0], -a[1], a[2]]
+        else:  # a rotation axis is a pseudo-vector: it flips the other way
+            j.axis = [-a[0], a[1], -a[2]]
+    for g in body.geoms:
+        g.pos = [g.pos[0], -g.pos[1], g.pos[2]]
+        g.quat = _mirror_quat(g.quat)
+        if not np.isnan(g.fromto[0]):
+            f = g.fromto
+            g.fromto = [f[0], -f[1], f[2], f[3], -f[4], f[5]]
+    for site in body.sites:
+        site.pos = [site.pos[0], -site.pos[1], site.pos[2]]
+        site.quat = _mirror_quat(site.quat)
+    for child in body.bodies:
+        _mirror_subtree(child, False)
+
+
+def mirror_arm(spec: mujoco.MjSpec, arm: ArmModel, prefix: str = "left_") -> dict[str, Any]:
+    """Add the arm's mirror image across its body midline to `spec` (names get `prefix`):
+    muscles, tendons and joints are copied, joint axes mirrored so that the same joint angles
+    give the mirrored posture. Returns the new arm's end effector, joints and shoulder."""
+    if arm.midline_y is None:
+        raise EnvConfigError(f"model {arm.name!r} has no midline_y: it cannot be mirrored")
+    if any(g.type == mujoco.mjtGeom.mjGEOM_MESH for g in spec.geoms):
+        raise EnvConfigError(
+            f"model {arm.name!r} has mesh geoms, which are not mirrored; give a two-arm "
+            "model of your own instead"
+        )
+    root_name = moving_root(spec, arm.end_effector)
+    copy = spec.copy()
+    root = copy.body(root_name)
+    parent = spec.body(root_name).parent
+    compiled = spec.compile()
+    data = mujoco.MjData(compiled)
+    mujoco.mj_kinematics(compiled, data)
+    parent_y = data.body(parent.name).xpos[1]
+    local_mid = arm.midline_y - parent_y
+    pos = [root.pos[0], 2 * local_mid - root.pos[1], root.pos[2]]
+    _mirror_subtree(root, True)
+    root.pos = [0.0, 0.0, 0.0]
+    frame = parent.add_frame(pos=pos)
+    joints = [j.name for j in spec.joints]
+    frame.attach_body(root, prefix, "")
+    shoulder = arm.shoulder * [1.0, -1.0, 1.0] + [0.0, 2 * arm.midline_y, 0.0]
+    return {
+        "end_effector": prefix + arm.end_effector,
+        "joints": [prefix + j for j in joints if spec.joint(prefix + j) is not None],
+        "shoulder": shoulder,
+    }

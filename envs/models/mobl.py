@@ -101,4 +101,5 @@ def build_mobl26() -> ArmModel:  # noqa: F821 (import cycle)
         workspace_low=shoulder + np.array([0.48, -0.48, -0.34]) * length,
         workspace_high=shoulder + np.array([0.75, 0.2, 0.27]) * length,
         work_joints=MOBL_DOF[:4],
+        midline_y=float(data.body("torso").xpos[1]),  # the spine's plane
     )

@@ -3,12 +3,16 @@
 from envs.tasks.base import HCIEnv, TaskSim
 from envs.tasks.choice_reaction import ChoiceReactionEnv, ChoiceReactionSim
 from envs.tasks.pointing import PointingEnv, PointingSim
+from envs.tasks.remote_control import RemoteControlEnv, RemoteControlSim
 from envs.tasks.tracking import TrackingEnv, TrackingSim
+from envs.tasks.typing import TypingEnv, TypingSim
 
 TASKS: dict[str, type[HCIEnv]] = {
     "pointing": PointingEnv,
     "tracking": TrackingEnv,
     "choice_reaction": ChoiceReactionEnv,
+    "typing": TypingEnv,
+    "remote_control": RemoteControlEnv,
 }
 
 __all__ = [
@@ -18,7 +22,11 @@ __all__ = [
     "HCIEnv",
     "PointingEnv",
     "PointingSim",
+    "RemoteControlEnv",
+    "RemoteControlSim",
     "TaskSim",
     "TrackingEnv",
     "TrackingSim",
+    "TypingEnv",
+    "TypingSim",
 ]

@@ -23,6 +23,7 @@ from envs.models import ArmModel, load_model, muscle_actuators
 from envs.rewards import TERM_NAMES, Effort, RewardConfig, compose, distance_term
 
 CONTROL_HZ = 20.0
+FINGERTIP_BIT = 4  # contact bit of objects that only the end effector touches (key caps)
 QVEL_SCALE = 0.1
 QACC_SCALE = 0.01
 VEL_STAGE = mujoco.mjtStage.mjSTAGE_VEL
@@ -48,6 +49,8 @@ class StepOutcome:
     distance: np.ndarray  # d for f_distance (m)
     surface_distance: np.ndarray  # distance to the target surface, 0 inside (metric)
     inside: np.ndarray  # bool: end effector inside the target
+    # a task's further weighted terms: (name, weight, sign, raw (n,)); term = sign * weight * raw
+    extra: tuple[tuple[str, float, float, np.ndarray], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -189,11 +192,18 @@ class TaskSim:
         cfg = self.reward_config
         fdist = distance_term(out.distance, cfg.distance_kind)
         reward, weighted, raw = compose(cfg, out.bonus, fdist, effort)
+        for _, weight, sign, extra_raw in out.extra:
+            reward = reward + sign * weight * extra_raw
         self._track_metrics(tip, out)
         done = self.finished | diverged | (self.t >= self.episode_steps)
         terminated = self.terminal & done
         truncated = done & ~terminated
         infos = self._infos(weighted, raw)
+        for name, weight, sign, extra_raw in out.extra:
+            for i, info in enumerate(infos):
+                info["reward_terms"][name] = sign * weight * float(extra_raw[i])
+                info["reward_raw"][name] = float(extra_raw[i])
+                info["reward_weights"] = {**info["reward_weights"], name: weight}
         for i in np.flatnonzero(done) if done.any() else ():
             infos[i]["episode_metrics"] = self.episode_metrics(i)
             infos[i]["episode_diagnostics"] = self.episode_diagnostics(i)
@@ -249,7 +259,7 @@ class TaskSim:
             size=[0.012, 0, 0],
             pos=site.pos,
             mass=0.01,
-            contype=2,
+            contype=2 | FINGERTIP_BIT,  # touches what the arm touches, and fingertip-only parts
             conaffinity=0,
             rgba=[0.9, 0.5, 0.4, 1],
         )

@@ -7,6 +7,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from envs.models import moving_root
 from envs.tasks.base import HCIEnv, Marker, StepOutcome, TaskSim, row_norm
 
 COLOURS = ("red", "green", "blue", "yellow")
@@ -61,9 +62,9 @@ class ChoiceReactionSim(TaskSim):
             size=[0.01, 2.5 * s, 2.5 * s],
             contype=0,
             conaffinity=2,
-            rgba=[0.3, 0.3, 0.3, 1],
+            rgba=[0.3, 0.3, 0.3, 0.35],  # see-through in pictures: buttons face the user
         )
-        root = _moving_root(spec, arm.end_effector)
+        root = moving_root(spec, arm.end_effector)
         for k, (dy, dz) in enumerate(offsets):
             button = spec.worldbody.add_body(
                 name=f"button_{COLOURS[k]}", pos=[face_x + BUTTON_HALF[0], cy + dy, cz + dz]
@@ -161,17 +162,6 @@ class ChoiceReactionSim(TaskSim):
             ),
             "median_press_force": float(np.median(peaks)) if peaks else 0.0,
         }
-
-
-def _moving_root(spec: mujoco.MjSpec, site_name: str) -> str:
-    """The outermost body with a joint above the end effector: its subtree is the moving arm."""
-    body = spec.site(site_name).parent
-    root = body
-    while body is not None and body.name != "world":
-        if body.joints:
-            root = body
-        body = body.parent
-    return root.name
 
 
 def _data_bits(data: str) -> int:

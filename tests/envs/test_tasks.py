@@ -7,7 +7,8 @@ import envs
 from envs.errors import EnvConfigError
 from envs.rewards import DISTANCE_KINDS, EFFORT_MODELS, RewardConfig
 
-TASKS = ["pointing", "tracking", "choice_reaction"]
+TASKS = ["pointing", "tracking", "choice_reaction", "typing", "remote_control"]
+TRIAL_TASKS = ["pointing", "tracking", "choice_reaction"]  # 10 trials of 4 s (tracking: none)
 
 
 def rollout(env, steps, seed=0, action_seed=0):
@@ -41,7 +42,9 @@ def test_reward_is_sum_of_terms_and_weights_are_applied(task, kind, effort):
     _, infos = rollout(env, 30)
     for reward, info in infos:
         assert reward == sum(info["reward_terms"].values())
-        assert info["reward_weights"] == {"bonus": 5.0, "distance": 2.0, "effort": 0.5}
+        core = {k: info["reward_weights"][k] for k in ("bonus", "distance", "effort")}
+        assert core == {"bonus": 5.0, "distance": 2.0, "effort": 0.5}
+        assert set(info["reward_terms"]) == set(info["reward_weights"]) == set(info["reward_raw"])
         assert info["reward_terms"]["distance"] == -2.0 * info["reward_raw"]["distance"]
         assert info["reward_terms"]["effort"] == -0.5 * info["reward_raw"]["effort"]
     if effort != "zero":
@@ -57,7 +60,7 @@ def test_same_seed_same_episode(task):
     assert not np.array_equal(a, c)
 
 
-@pytest.mark.parametrize("task", TASKS)
+@pytest.mark.parametrize("task", TRIAL_TASKS)
 def test_episode_end_reports_metrics_and_diagnostics(task):
     env = envs.make(task)
     _, infos = rollout(env, 2000)

@@ -14,3 +14,17 @@ class IgnoresBonusWeightEnv(PointingEnv):
 
     def __init__(self, reward: RewardConfig | None = None, **kwargs):
         super().__init__(reward=replace(reward or RewardConfig(), bonus_weight=1.0), **kwargs)
+
+
+class CrashesWithBigBonusEnv(PointingEnv):
+    """Kills its own process (as a segfaulting simulator would) whenever the bonus weight is
+    above 1, every time it is tried; other rewards train normally."""
+
+    def __init__(self, reward: RewardConfig | None = None, crash_log: str = "", **kwargs):
+        super().__init__(reward=reward, **kwargs)
+        if self.reward_config.bonus_weight > 1:
+            import os
+
+            with open(crash_log, "a") as log:
+                log.write(f"{os.getpid()}\n")
+            os._exit(1)

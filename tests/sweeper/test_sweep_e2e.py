@@ -8,6 +8,7 @@ import time
 
 import optuna
 
+from sweeper.driver import RAY_MAX_RETRIES
 from sweeper.store import open_storage
 from tests.conftest import ROOT, SWEEPER, run_cli, write_spec
 
@@ -179,3 +180,48 @@ def test_trial_fails_when_env_ignores_a_swept_weight(tmp_path, ray_cluster):
         assert "swept weights did not reach the reward" in t.user_attrs["fail_reason"]
         assert "bonus" in t.user_attrs["fail_reason"]
     assert "2 failed" in proc.stdout
+
+
+def test_a_trial_that_keeps_crashing_fails_with_its_reason_and_the_sweep_goes_on(
+    tmp_path, ray_cluster
+):
+    db = tmp_path / "c.db"
+    path = write_spec(
+        tmp_path, study="crashing", task="tests.helpers.broken_env:CrashesWithBigBonusEnv"
+    )
+    crashes = tmp_path / "crashes.txt"
+    path.write_text(
+        path.read_text().replace("distance_weight: [0, 1]", "distance_weight: [1]")
+        + f"objective: success_rate\ntask_kwargs: {{crash_log: {crashes}}}\n"
+    )
+    proc = run_cli(
+        "submit", path, "--storage", f"sqlite:///{db}", "--address", ray_cluster, check=True
+    )
+    assert "1 complete, 1 failed" in proc.stdout
+    trials = {t.params["bonus_weight"]: t for t in load(db, "crashing").get_trials()}
+    assert trials[0.0].state.name == "COMPLETE"
+    crashed = trials[8.0]
+    assert crashed.state.name == "FAIL"
+    assert "worker failed" in crashed.user_attrs["fail_reason"]
+    # Ray ran it 1 + RAY_MAX_RETRIES times before giving up, and the driver did not re-enqueue it
+    assert len(crashes.read_text().split()) == 1 + RAY_MAX_RETRIES
+    assert len(load(db, "crashing").get_trials()) == 2
+
+
+def test_typing_sweep_evaluates_two_hands_typing_phrases(tmp_path, ray_cluster):
+    db = tmp_path / "t.db"
+    path = write_spec(tmp_path, study="typing", task="typing")
+    path.write_text(
+        path.read_text()
+        .replace("bonus_weight: [0, 8]", "bonus_weight: [30]")
+        .replace("distance_weight: [0, 1]", "distance_weight: [1]")
+        .replace("  episodes: 1\n", "  episodes: 1\n  task_kwargs: {phrase: true, hands: 2}\n")
+    )
+    run_cli("submit", path, "--storage", f"sqlite:///{db}", "--address", ray_cluster, check=True)
+    (trial,) = load(db, "typing").get_trials()
+    assert trial.state.name == "COMPLETE"
+    metrics = trial.user_attrs["metrics"]
+    assert {"cer", "success_rate"} <= set(metrics) and metrics["cer"] > 0.5  # untrained
+    evaluation = json.loads(open(trial.user_attrs["artifacts"]["evaluation"]).read())
+    typed = evaluation[0]["typed"]
+    assert isinstance(typed, str)  # what both hands typed, key by key

@@ -1,0 +1,339 @@
+"""Keyboard typing: press the target key of a physical keyboard, the key's position given.
+
+The keyboard has a QWERTY layout (three staggered letter rows and a space bar) of real key
+bodies on sprung slide joints; a key registers when it is pushed past its activation depth,
+by whatever touches it. Training (`hands=1`): one right hand, one target key per episode, the
+episode ends on the correct press or after 3 s. Typing (`phrase=True`): a phrase is typed key by
+key without resetting the arm, every press (correct or not) is typed, and the episode's `cer`
+is the character error rate. With `hands=2` a mirrored left arm joins and each key is typed by
+the nearer hand, driven by the same one-hand policy through mirrored observations.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+
+from envs.errors import EnvConfigError
+from envs.models import mirror_arm
+from envs.phrases import EVAL_PHRASES, levenshtein
+from envs.tasks.base import FINGERTIP_BIT, HCIEnv, Marker, StepOutcome, TaskSim, row_norm
+
+ROWS = ("qwertyuiop", "asdfghjkl", "zxcvbnm")
+ROW_STAGGER = (0.0, 0.25, 0.75)  # a standard keyboard's row offsets, in key pitches
+SPACE_CENTRE, SPACE_WIDTH = 4.75, 5.0  # in pitches from the left edge of the top row
+KEYS = "".join(ROWS) + " "
+KEY_HEIGHT = 0.006  # half height of a key cap (m)
+
+
+class TypingSim(TaskSim):
+    """Keyboard in front of the body, centred on its midline, on a table at key height."""
+
+    name = "typing"
+    main_metric = "success_rate"
+    n_trials = 1
+    trial_seconds = 3.0
+    episode_seconds = 3.0
+    task_obs_dim = 6
+
+    def __init__(
+        self,
+        n: int = 1,
+        *,
+        hands: int = 1,
+        phrase: bool = False,
+        key_pitch: float = 0.035,
+        activation_depth: float = 0.004,
+        key_travel: float = 0.008,
+        key_stiffness: float = 600.0,
+        keys_per_episode: int = 1,
+        **kwargs: Any,
+    ) -> None:
+        if hands not in (1, 2):
+            raise EnvConfigError(f"typing: hands {hands!r} must be 1 or 2")
+        if hands == 2 and n != 1:
+            raise EnvConfigError("typing: two hands are simulated one environment at a time (n=1)")
+        if not 0 < activation_depth < key_travel:
+            raise EnvConfigError(
+                f"typing: activation_depth {activation_depth} must lie in (0, key_travel "
+                f"{key_travel})"
+            )
+        if keys_per_episode < 1:
+            raise EnvConfigError(f"typing: keys_per_episode {keys_per_episode!r} must be >= 1")
+        self.hands, self.phrase_mode = hands, phrase
+        if keys_per_episode > 1 and not phrase:  # chained keys: move on from the last press
+            self.n_trials = keys_per_episode
+            self.episode_seconds = keys_per_episode * self.trial_seconds
+        self.pitch, self.activation = key_pitch, activation_depth
+        self.travel, self.stiffness = key_travel, key_stiffness
+        if phrase:  # the episode ends when the phrase is typed (trials: one per character)
+            self.n_trials = 10**6
+            self.episode_seconds = 40 * self.trial_seconds
+        self.target = np.zeros(n, dtype=int)
+        self.was_pressed = np.zeros((n, len(KEYS)), dtype=bool)
+        self.typed: list[list[str]] = [[] for _ in range(n)]
+        self.phrases = [""] * n
+        self.next_phrase: str | None = None  # set to type a given phrase on the next reset
+        super().__init__(n, **kwargs)
+        m = self.model
+        self.key_qpos = np.array([m.joint(f"key_{k}").qposadr[0] for k in _names()])
+        self.key_top = np.array([m.site(f"key_{k}_top").id for k in _names()])
+        self._hands_setup()
+
+    # -------------------------------------------------------------------- the scene
+    def build_scene(self, spec: mujoco.MjSpec) -> None:
+        arm = self.arm
+        if arm.midline_y is None:
+            raise EnvConfigError(
+                f"typing needs the body's midline of model {arm.name!r} (ArmModel.midline_y)"
+            )
+        if self.hands == 2:
+            self.left = mirror_arm(spec, arm, prefix="left_")
+        p = self.pitch
+        cx = arm.shoulder[0] + 0.4
+        cz = arm.shoulder[2] - 0.32
+        self.key_pos = {}
+        for r, row in enumerate((*ROWS, " ")):
+            x = cx + (1.5 - r) * p
+            if row == " ":
+                h, half_w = SPACE_CENTRE, SPACE_WIDTH / 2
+                self.key_pos[" "] = (x, arm.midline_y - (h - 4.5) * p, half_w)
+                continue
+            for c, key in enumerate(row):
+                h = c + ROW_STAGGER[r]
+                self.key_pos[key] = (x, arm.midline_y - (h - 4.5) * p, 0.5)
+        base = spec.worldbody.add_body(name="keyboard", pos=[cx, arm.midline_y, cz - 0.02])
+        base.add_geom(
+            name="keyboard_base",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=[2.3 * p, 5.6 * p, 0.01],
+            contype=0,
+            conaffinity=2,
+            rgba=[0.25, 0.25, 0.28, 1],
+        )
+        for key, name in zip(KEYS, _names()):
+            x, y, half_w = self.key_pos[key]
+            body = spec.worldbody.add_body(name=f"key_{name}", pos=[x, y, cz])
+            body.add_joint(
+                name=f"key_{name}",
+                type=mujoco.mjtJoint.mjJNT_SLIDE,
+                axis=[0, 0, 1],
+                range=[-self.travel, 0.0],
+                stiffness=self.stiffness,
+                damping=3.0,
+            )
+            body.add_geom(
+                name=f"key_{name}",
+                type=mujoco.mjtGeom.mjGEOM_BOX,
+                size=[0.42 * p, (half_w - 0.08) * p, KEY_HEIGHT],
+                mass=0.02,
+                contype=0,
+                conaffinity=FINGERTIP_BIT,  # pressed by the fingertip; the hand passes over
+                rgba=[0.92, 0.92, 0.9, 1],
+            )
+            body.add_site(name=f"key_{name}_top", pos=[0, 0, KEY_HEIGHT], size=[0.003, 0, 0])
+
+    def _hands_setup(self) -> None:
+        """Index sets of each hand, and which hand types each key (the nearer shoulder)."""
+        m = self.model
+        right = {
+            "ee": self.ee,
+            "qpos": self.arm_qpos,
+            "dofs": self.arm_dofs,
+            "act": np.arange(len(self.muscles) // self.hands),
+            "shoulder": self.arm.shoulder,
+            "sign": np.array([1.0, 1.0, 1.0]),
+        }
+        self.hand_info = [right]
+        right_keys = self._right_hand_keys()
+        self.own_keys = np.flatnonzero(right_keys)
+        self.key_hand = np.zeros(len(KEYS), dtype=int)
+        if self.hands == 2:
+            nact = len(self.muscles) // 2
+            left = {
+                "ee": m.site(self.left["end_effector"]).id,
+                "qpos": np.array([m.joint(j).qposadr[0] for j in self.left["joints"]]),
+                "dofs": np.array([m.joint(j).dofadr[0] for j in self.left["joints"]]),
+                "act": np.arange(nact, 2 * nact),
+                "shoulder": self.left["shoulder"],
+                "sign": np.array([1.0, -1.0, 1.0]),  # mirrored: y flips
+            }
+            self.hand_info.append(left)
+            self.key_hand = np.where(right_keys, 0, 1)
+            # one hand's observation and action: the one-hand policy drives either hand
+            self.obs_dim -= nact
+            self.observation_space = gym.spaces.Box(-np.inf, np.inf, (self.obs_dim,), np.float32)
+            self.action_space = gym.spaces.Box(0.0, 1.0, (nact,), np.float32)
+        self.active = np.zeros(self.n, dtype=int)
+
+    def _right_hand_keys(self) -> np.ndarray:
+        """Keys nearer to the right shoulder than to its mirror image (what the right hand
+        types when two hands type): the keys a one-hand training practises."""
+        mid, sy = self.arm.midline_y, self.arm.shoulder[1]
+        left_y = 2 * mid - sy
+        return np.array(
+            [abs(self.key_pos[k][1] - sy) <= abs(self.key_pos[k][1] - left_y) for k in KEYS]
+        )
+
+    # -------------------------------------------------------------------- task hooks
+    def reset_task(self, i: int) -> None:
+        self.was_pressed[i] = False
+        self.typed[i] = []
+        if self.phrase_mode:
+            phrase = self.next_phrase
+            if phrase is None:
+                phrase = EVAL_PHRASES[int(self.rngs[i].integers(len(EVAL_PHRASES)))]
+            bad = sorted(set(phrase) - set(KEYS))
+            if bad or not phrase:
+                raise EnvConfigError(
+                    f"typing: phrase {phrase!r} has keys not on the keyboard: {bad}"
+                )
+            self.phrases[i] = phrase
+
+    def new_trial(self, i: int) -> None:
+        if self.phrase_mode:
+            if self.trial_index[i] >= len(self.phrases[i]):
+                return  # the phrase is typed: update() ends the episode
+            self.target[i] = KEYS.index(self.phrases[i][self.trial_index[i]])
+        else:
+            self.target[i] = self.own_keys[self.rngs[i].integers(len(self.own_keys))]
+        self.active[i] = self.key_hand[self.target[i]]
+
+    def _target_point(self) -> np.ndarray:
+        return self.site_xpos[np.arange(self.n), self.key_top[self.target]]
+
+    def _depths(self) -> np.ndarray:
+        return np.clip(-self.qpos[:, self.key_qpos] / self.travel, 0.0, 1.0)
+
+    def task_observation(self) -> np.ndarray:
+        idx = np.arange(self.n)
+        hand = self.hand_info[self.active[0]]  # two hands run one simulation (n = 1)
+        tips, signs = self.site_xpos[:, hand["ee"]], hand["sign"]
+        depth = self._depths()
+        target_depth = depth[idx, self.target]
+        others = depth.copy()
+        others[idx, self.target] = 0.0
+        time = (self.trial_t / self.trial_steps_max)[:, None]
+        return np.concatenate(
+            [
+                (self._target_point() - tips) * signs,
+                target_depth[:, None],
+                others.max(axis=1)[:, None],
+                time,
+            ],
+            axis=1,
+        )
+
+    def observation(self) -> np.ndarray:
+        """The active hand's proprioception (mirrored for the left hand) and the task."""
+        if self.hands == 1:
+            return super().observation()
+        info = self.hand_info[self.active[0]]
+        qpos = self.qpos[:, info["qpos"]]
+        tip = self.site_xpos[:, info["ee"]]
+        parts = (
+            np.sin(qpos),
+            np.cos(qpos),
+            self.qvel[:, info["dofs"]] * 0.1,
+            np.clip(self.qacc[:, info["dofs"]] * 0.01, -10.0, 10.0),
+            self.act[:, info["act"]],
+            (tip - info["shoulder"]) * info["sign"],
+            self.task_observation(),
+        )
+        return np.concatenate(parts, axis=1).astype(np.float32)
+
+    def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[dict]]:
+        if self.hands == 1:
+            return super().step(actions)
+        # the one-hand action drives the active hand; the other hand relaxes
+        u = np.zeros((self.n, len(self.muscles)))
+        info = self.hand_info[self.active[0]]
+        u[:, info["act"]] = np.asarray(actions, dtype=float).reshape(self.n, -1)
+        self.ee = info["ee"]
+        return super().step(u)
+
+    def update(self, tip: np.ndarray, sensors: np.ndarray | None) -> StepOutcome:
+        target = self._target_point()
+        d = row_norm(tip - target)
+        depth = self._depths() * self.travel
+        pressed = depth >= self.activation
+        released = depth < self.activation / 2
+        events = pressed & ~self.was_pressed
+        self.was_pressed = (self.was_pressed | pressed) & ~released
+        idx = np.arange(self.n)
+        success = events[idx, self.target]
+        inside = d < 0.6 * self.pitch
+        self.note_approach(np.maximum(d / self.pitch - 0.5, 0.0), inside)
+        timeout = self.trial_t >= self.trial_steps_max
+        for i in np.flatnonzero(events.any(axis=1) | timeout):
+            hit = np.flatnonzero(events[i])
+            self.typed[i].extend(KEYS[k] for k in hit)
+            if success[i] or hit.size or timeout[i]:
+                self.end_trial(
+                    i, bool(success[i]), key=KEYS[self.target[i]], typed=[KEYS[k] for k in hit]
+                )
+                if self.phrase_mode and self.trial_index[i] >= len(self.phrases[i]):
+                    self.finished[i] = True
+                if not self.phrase_mode and not success[i]:
+                    self.finished[i] = True  # practice: a mistake or a time-out ends it
+                # a press ends the episode in a true terminal state; a time-out truncates it
+                self.terminal[i] = self.finished[i] and not timeout[i]
+        return StepOutcome(success.astype(float), d, np.maximum(d - 0.5 * self.pitch, 0.0), inside)
+
+    def episode_metrics(self, i: int) -> dict[str, float]:
+        steps = max(int(self.t[i]), 1)
+        trials = self.trials[i]
+        if self.phrase_mode:
+            target = self.phrases[i]
+        else:  # the keys asked for so far; keys never asked for count as not typed
+            target = "".join(t["key"] for t in trials) or KEYS[self.target[i]]
+        n = max(len(target), self.n_trials if not self.phrase_mode else 0)
+        successes = sum(t["success"] for t in trials)
+        times = [t["completion_time"] for t in trials] + [self.trial_seconds] * (n - len(trials))
+        edits = levenshtein("".join(self.typed[i]), target) + (n - len(target))
+        return {
+            "success_rate": successes / n,
+            "completion_time": float(np.mean(times)),
+            "cer": edits / n,
+            "mean_distance": float(self.surface_sum[i] / steps),
+            "time_inside": float(self.inside_steps[i] / steps),
+        }
+
+    def task_diagnostics(self, i: int) -> dict[str, Any]:
+        trials = self.trials[i]
+        wrong = sum(bool(t["typed"]) and not t["success"] for t in trials)
+        return {
+            "typed": "".join(self.typed[i]),
+            "wrong_presses": wrong / max(len(trials), 1),
+        }
+
+    def markers(self, i: int) -> list[Marker]:
+        return [Marker(self._target_point()[i] + [0, 0, 0.01], 0.008, (0.95, 0.55, 0.1, 0.8))]
+
+
+def _names() -> list[str]:
+    return [k if k != " " else "space" for k in KEYS]
+
+
+class TypingEnv(HCIEnv):
+    task_class = TypingSim
+
+
+def type_phrases(
+    predict: Any, phrases: list[str], hands: int = 2, model: Any = "arm", **kwargs: Any
+) -> list[str]:
+    """Type each phrase with a policy (`predict(obs) -> action`); returns what was typed."""
+    env = TypingEnv(model=model, hands=hands, phrase=True, **kwargs)
+    typed = []
+    for k, phrase in enumerate(phrases):
+        env.sim.next_phrase = phrase
+        obs, _ = env.reset(seed=k)
+        done, info = False, {}
+        while not done:
+            obs, _, terminated, truncated, info = env.step(predict(obs))
+            done = terminated or truncated
+        typed.append(info["episode_diagnostics"]["typed"])
+    return typed

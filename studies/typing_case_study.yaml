@@ -1,0 +1,23 @@
+# The paper's keyboard-typing case study: distance + bonus (w_bonus = 30), + DC effort,
+# distance only, bonus only (and the no-reward control, in the grid). The right hand trains on
+# its half of the keyboard, one key per episode; the evaluation types phrases of the fixed
+# evaluation set with both hands (the left one mirrored) and reports the CER.
+study: typing_case_study
+task: typing
+model: arm
+reward:
+  bonus_weight: [0, 30]
+  distance_kind: exponential
+  distance_weight: [0, 1]
+  effort_model: [zero, dc]
+  effort_weight: 1
+seeds: 3
+train:
+  total_timesteps: 2000000
+  n_envs: 16
+  eval_every: 250000
+  checkpoint_every: 250000
+evaluation:
+  episodes: 10
+  task_kwargs: {phrase: true, hands: 2}
+objective: success_rate   # characters typed right; `sweeper report` also plots the CER

@@ -1,0 +1,153 @@
+"""Keyboard typing: real key presses, the phrase set, CER, and the mirrored second hand."""
+
+import numpy as np
+import pytest
+
+import envs
+from envs.errors import EnvConfigError
+from envs.phrases import EVAL_PHRASES, PHRASES, cer, levenshtein
+from envs.rewards import RewardConfig
+from envs.tasks.typing import KEYS
+
+
+def push(env, key, force, steps=10):
+    """Push one key cap down with a force (N) while the arm hangs relaxed."""
+    sim = env.sim
+    xfrc = sim.batch.bind("xfrc_applied")
+    body = sim.model.body("key_space" if key == " " else f"key_{key}").id
+    xfrc[:] = 0.0
+    xfrc[0, body, 2] = -force
+    infos = []
+    for _ in range(steps):
+        infos.append(env.step(np.zeros(env.action_space.shape)))
+        if infos[-1][2] or infos[-1][3]:
+            break
+    xfrc[:] = 0.0
+    return infos
+
+
+def test_a_key_registers_only_past_its_activation_depth():
+    env = envs.make("typing")
+    env.reset(seed=0)
+    push(env, "u", 1.5)  # 1.5 N: about 2.5 of 8 mm, short of the 4 mm activation depth
+    assert env.sim.typed[0] == []
+    push(env, "u", 6.0)
+    assert env.sim.typed[0] == ["u"]
+
+
+def test_a_press_registers_only_on_the_key_touched():
+    env = envs.make("typing")
+    env.reset(seed=0)
+    sim = env.sim
+    push(env, "h", 6.0)
+    depth = -sim.qpos[0, sim.key_qpos] / sim.travel
+    assert sim.typed[0] == ["h"]
+    pressed = {KEYS[k] for k in np.flatnonzero(depth > 0.5)}
+    assert pressed == {"h"}  # its neighbours g, j, y, u, b, n did not move
+
+
+def test_pressing_the_target_gives_the_bonus_and_ends_the_episode():
+    env = envs.make("typing", reward=RewardConfig(bonus_weight=30.0))
+    env.reset(seed=0)
+    target = KEYS[env.sim.target[0]]
+    *_, (_, reward, terminated, truncated, info) = push(env, target, 6.0)
+    assert terminated and not truncated
+    assert info["reward_terms"]["bonus"] == 30.0
+    assert info["episode_metrics"]["success_rate"] == 1.0
+    assert info["episode_metrics"]["cer"] == 0.0
+
+
+def test_a_wrong_key_ends_the_episode_as_a_typing_error():
+    env = envs.make("typing")
+    env.reset(seed=0)
+    target = KEYS[env.sim.target[0]]
+    wrong = next(KEYS[k] for k in env.sim.own_keys if KEYS[k] != target)
+    *_, (_, reward, terminated, truncated, info) = push(env, wrong, 6.0)
+    assert terminated or truncated
+    assert info["episode_metrics"]["success_rate"] == 0.0
+    assert info["episode_diagnostics"]["typed"] == wrong
+    assert info["episode_diagnostics"]["wrong_presses"] == 1.0
+
+
+def test_cer_counts_insertions_deletions_and_substitutions():
+    assert cer("hello", "hello") == 0.0
+    assert cer("helo", "hello") == pytest.approx(1 / 5)  # a deletion
+    assert cer("helllo", "hello") == pytest.approx(1 / 5)  # an insertion
+    assert cer("jello", "hello") == pytest.approx(1 / 5)  # a substitution
+    assert cer("", "abc") == 1.0 and cer("abcabc", "abc") == 1.0
+    assert levenshtein("kitten", "sitting") == 3
+    with pytest.raises(ValueError):
+        cer("a", "")
+
+
+def test_phrase_set_is_large_short_typeable_and_fixed():
+    assert len(PHRASES) >= 500 and len(set(PHRASES)) == len(PHRASES)
+    assert all(0 < len(p) < 40 and set(p) <= set(KEYS) for p in PHRASES)
+    assert len(EVAL_PHRASES) == 50 and EVAL_PHRASES == PHRASES[:50]
+    from envs.phrases import make_phrases
+
+    assert make_phrases() == PHRASES  # the same set on every machine
+
+
+def test_the_mirrored_hand_moves_as_the_mirror_image_of_the_right_hand():
+    one = envs.make("typing")
+    two = envs.make("typing", hands=2)
+    one.reset(seed=0)
+    two.reset(seed=0)
+    left_keys = np.flatnonzero(two.sim.key_hand == 1)
+    left = {KEYS[k] for k in left_keys}
+    assert 0 < len(left) < len(KEYS) and "q" in left and "p" not in left
+    for sim, hand in ((one.sim, 0), (two.sim, 1)):  # the right hand, then the left
+        sim.target[0] = left_keys[0] if hand else sim.own_keys[0]
+        sim.active[0] = hand
+    u = np.random.default_rng(0).uniform(0, 0.6, (30, 10))
+    for a in u:
+        obs_one = one.step(a)[0]
+        obs_two = two.step(a)[0]
+    mid = one.sim.arm.midline_y
+    tip_right = one.sim.site_xpos[0, one.sim.ee]
+    tip_left = two.sim.site_xpos[0, two.sim.model.site("left_fingertip").id]
+    np.testing.assert_allclose(tip_left, tip_right * [1, -1, 1] + [0, 2 * mid, 0], atol=1e-6)
+    # proprioception is the same in both; only the task part (target) differs
+    np.testing.assert_allclose(obs_two[:-6], obs_one[:-6], atol=1e-5)
+
+
+def test_two_hands_type_a_phrase_key_by_key():
+    env = envs.make("typing", hands=2, phrase=True)
+    env.sim.next_phrase = "qp"
+    env.reset(seed=0)
+    assert env.sim.active[0] == 1  # q: the left hand
+    push(env, "q", 6.0, steps=3)
+    assert env.sim.active[0] == 0  # p: the right hand
+    push(env, "x", 6.0, steps=3)  # a typing error
+    *_, (_, _, terminated, truncated, info) = push(env, "p", 6.0, steps=3)
+    assert terminated or truncated
+    assert info["episode_diagnostics"]["typed"] == "qxp"
+    assert info["episode_metrics"]["cer"] == pytest.approx(1 / 2)
+
+
+def test_bad_typing_configs_fail_clearly():
+    with pytest.raises(EnvConfigError, match="hands"):
+        envs.make("typing", hands=3)
+    with pytest.raises(EnvConfigError, match="activation_depth"):
+        envs.make("typing", activation_depth=0.02)
+    env = envs.make("typing", phrase=True)
+    env.sim.next_phrase = "hello!"
+    with pytest.raises(EnvConfigError, match="not on the keyboard"):
+        env.reset(seed=0)
+
+
+def test_chained_practice_moves_on_after_a_press_and_stops_at_a_mistake():
+    env = envs.make("typing", keys_per_episode=3)
+    env.reset(seed=0)
+    sim = env.sim
+    first = KEYS[sim.target[0]]
+    *_, (_, _, terminated, truncated, _) = push(env, first, 6.0)
+    assert not (terminated or truncated) and sim.trial_index[0] == 1  # the next key, no reset
+    target = KEYS[sim.target[0]]
+    wrong = next(KEYS[k] for k in sim.own_keys if KEYS[k] not in (target, first))
+    *_, (_, _, terminated, truncated, info) = push(env, wrong, 6.0)
+    assert terminated
+    m = info["episode_metrics"]
+    assert m["success_rate"] == pytest.approx(1 / 3)
+    assert m["cer"] == pytest.approx(2 / 3)  # one substitution, one key never asked for
