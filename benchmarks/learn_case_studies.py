@@ -44,6 +44,7 @@ REMOTE_REWARDS = {
         {"contact_bonus_weight": 1.0},
     ),
     "distance": ({"bonus_weight": 0.0, "distance_weight": 1.0}, {}),
+    "bonus": ({"bonus_weight": 1.0, "distance_weight": 0.0}, {}),
     "bonuses": (
         {"bonus_weight": 1.0, "distance_weight": 0.0},
         {"contact_bonus_weight": 1.0, "joystick_distance_weight": 0.0},
@@ -53,14 +54,14 @@ CER_TARGET = 0.10
 KEYS_PER_EPISODE = 5  # practice moving on from a pressed key, as typing a phrase needs
 
 
-def typing_cer(model, phrases: list[str], hands: int = 2) -> float:
-    """CER of typing `phrases` key by key with both hands (total edits / total length)."""
+def typing_cer(model, phrases: list[str], hands: int = 2) -> tuple[float, list[str]]:
+    """CER of typing `phrases` key by key (total edits / total length), and what was typed."""
     from envs.phrases import levenshtein
     from envs.tasks.typing import type_phrases
 
     typed = type_phrases(lambda obs: model.predict(obs, deterministic=True)[0], phrases, hands)
     edits = sum(levenshtein(t, p) for t, p in zip(typed, phrases))
-    return edits / sum(len(p) for p in phrases)
+    return edits / sum(len(p) for p in phrases), typed
 
 
 def learn_typing(reward: dict, budget: int, eval_every: int, seed: int = 0) -> dict:
@@ -83,9 +84,16 @@ def learn_typing(reward: dict, budget: int, eval_every: int, seed: int = 0) -> d
         start = time.perf_counter()
         model.learn(eval_every, reset_num_timesteps=False)
         train_s += time.perf_counter() - start
-        cer = typing_cer(model, EVAL_PHRASES)
+        cer, typed = typing_cer(model, EVAL_PHRASES)
+        one_hand, _ = typing_cer(model, EVAL_PHRASES[:10], hands=1)
         curve.append([model.num_timesteps, round(cer, 4)])
-        print(f"  typing {reward}: {model.num_timesteps} steps, CER {cer:.3f}", flush=True)
+        print(
+            f"  typing {reward}: {model.num_timesteps} steps, CER {cer:.3f} (one hand "
+            f"{one_hand:.3f}); {EVAL_PHRASES[0]!r} -> {typed[0]!r}",
+            flush=True,
+        )
+        if os.environ.get("SAVE_MODEL"):
+            model.save(os.environ["SAVE_MODEL"])
         if cer <= CER_TARGET:
             break
     return {
@@ -142,14 +150,17 @@ def main() -> None:
     ap.add_argument("--remote-budget", type=int, default=5_000_000)
     args = ap.parse_args()
     out: dict = {}
-    for task in args.tasks.split(","):
-        rewards = {"typing": TYPING_REWARDS, "remote_control": REMOTE_REWARDS}.get(task)
-        if rewards is None:
+    tables = {"typing": TYPING_REWARDS, "remote_control": REMOTE_REWARDS}
+    for task in args.tasks.split(","):  # check every name before training anything
+        if task not in tables:
             raise SystemExit(f"--tasks {task!r}: choose typing or remote_control")
         for name in args.rewards.split(","):
-            if name not in rewards:
-                choices = ", ".join(rewards)
+            if name not in tables[task]:
+                choices = ", ".join(tables[task])
                 raise SystemExit(f"--rewards {name!r} for {task}: choose from {choices}")
+    for task in args.tasks.split(","):
+        rewards = tables[task]
+        for name in args.rewards.split(","):
             key = task if name == "distance+bonus" else f"{task}_{name}"
             if task == "typing":
                 out[key] = learn_typing(rewards[name], args.budget, args.eval_every)

@@ -1,6 +1,7 @@
 """Remote control: tilt a gamepad's joystick with the fingertip to park a toy car in a target.
 
-The joystick is a real lever on a sprung hinge (one axis) with a knob the fingertip pushes;
+The joystick is a real lever on a sprung hinge (one axis, left-right) with a knob the fingertip
+pushes;
 its tilt drives a car along a rail in front of the body at a speed proportional to the tilt.
 Success: the car is inside the target area at the end of the 10 s episode (no early
 termination; the bonus is earned in every step the car is inside). Reward: the car-target
@@ -92,11 +93,12 @@ class RemoteControlSim(TaskSim):
             rgba=[0.15, 0.15, 0.18, 1],
         )
         stick = gamepad.add_body(name="joystick", pos=[0, 0, 0.015])
-        # tilting forward/back (about y); a spring brings it back upright
+        # tilting left/right (about -x: a positive angle moves the knob to +y, the user's
+        # left), so the fingertip can push it either way; a spring brings it back upright
         stick.add_joint(
             name="joystick",
             type=mujoco.mjtJoint.mjJNT_HINGE,
-            axis=[0, 1, 0],
+            axis=[-1, 0, 0],
             range=[-self.max_tilt, self.max_tilt],
             stiffness=0.4,
             damping=0.02,
@@ -137,7 +139,7 @@ class RemoteControlSim(TaskSim):
         self.car_curve[i] = []
 
     def tilt(self) -> np.ndarray:
-        """Joystick tilt in [-1, 1] (forward positive)."""
+        """Joystick tilt in [-1, 1] (knob to the user's left positive)."""
         return np.clip(self.qpos[:, self.tilt_qpos] / self.max_tilt, -1.0, 1.0)
 
     def task_observation(self) -> np.ndarray:
@@ -157,7 +159,7 @@ class RemoteControlSim(TaskSim):
         )
 
     def update(self, tip: np.ndarray, sensors: np.ndarray | None) -> StepOutcome:
-        # forward tilt drives the car to the user's left (+y), back tilt to the right
+        # the car follows the knob: tilted left (+y) it drives left, right it drives right
         self.car_vel = self.car_speed * self.tilt()
         self.car = np.clip(self.car + self.car_vel * self.dt, -self.rail, self.rail)
         off = np.abs(self.car - self.goal)

@@ -45,7 +45,7 @@ class TypingSim(TaskSim):
         *,
         hands: int = 1,
         phrase: bool = False,
-        key_pitch: float = 0.035,
+        key_pitch: float = 0.045,
         activation_depth: float = 0.004,
         key_travel: float = 0.008,
         key_stiffness: float = 600.0,

@@ -9,11 +9,11 @@ from envs.rewards import RewardConfig
 
 
 def tilt_with_force(env, force, steps):
-    """Push the joystick's lever forward (force > 0) or back along x; record tilt and car."""
+    """Push the joystick's lever to the left (force > 0, +y) or right; record tilt and car."""
     sim = env.sim
     xfrc = sim.batch.bind("xfrc_applied")
     xfrc[:] = 0.0
-    xfrc[0, sim.model.body("joystick").id, 0] = force
+    xfrc[0, sim.model.body("joystick").id, 1] = force
     tilts, cars = [], [sim.car[0]]
     for _ in range(steps):
         env.step(np.zeros(env.action_space.shape))
