@@ -168,6 +168,7 @@ class TypingSim(TaskSim):
             self.observation_space = gym.spaces.Box(-np.inf, np.inf, (self.obs_dim,), np.float32)
             self.action_space = gym.spaces.Box(0.0, 1.0, (nact,), np.float32)
         self.active = np.zeros(self.n, dtype=int)
+        self.excitation = np.zeros((self.n, len(self.muscles)))  # both hands' last actions
 
     def _right_hand_keys(self) -> np.ndarray:
         """Keys nearer to the right shoulder than to its mirror image (what the right hand
@@ -180,6 +181,7 @@ class TypingSim(TaskSim):
 
     # -------------------------------------------------------------------- task hooks
     def reset_task(self, i: int) -> None:
+        self.excitation[i] = 0.0
         self.was_pressed[i] = False
         self.typed[i] = []
         if self.phrase_mode:
@@ -248,12 +250,21 @@ class TypingSim(TaskSim):
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[dict]]:
         if self.hands == 1:
             return super().step(actions)
-        # the one-hand action drives the active hand; the other hand relaxes
-        u = np.zeros((self.n, len(self.muscles)))
+        # the one-hand action drives the active hand; the other hand keeps its last excitation,
+        # resting where it pressed its last key (relaxed, it would fall onto the keyboard)
         info = self.hand_info[self.active[0]]
-        u[:, info["act"]] = np.asarray(actions, dtype=float).reshape(self.n, -1)
+        self.excitation[:, info["act"]] = np.asarray(actions, dtype=float).reshape(self.n, -1)
         self.ee = info["ee"]
-        return super().step(u)
+        return super().step(self.excitation)
+
+    def _nearer_to_active_hand(self) -> np.ndarray:
+        """(1, keys): keys whose top is nearer to the active fingertip than to the idle one."""
+        tops = self.site_xpos[0, self.key_top]
+        active = self.hand_info[self.active[0]]["ee"]
+        idle = self.hand_info[1 - self.active[0]]["ee"]
+        near_active = row_norm(tops - self.site_xpos[0, active])
+        near_idle = row_norm(tops - self.site_xpos[0, idle])
+        return (near_active <= near_idle)[None, :]
 
     def update(self, tip: np.ndarray, sensors: np.ndarray | None) -> StepOutcome:
         target = self._target_point()
@@ -263,6 +274,8 @@ class TypingSim(TaskSim):
         released = depth < self.activation / 2
         events = pressed & ~self.was_pressed
         self.was_pressed = (self.was_pressed | pressed) & ~released
+        if self.hands == 2:  # a resting hand does not type: drop presses nearer to it
+            events &= self._nearer_to_active_hand()
         idx = np.arange(self.n)
         success = events[idx, self.target]
         inside = d < 0.6 * self.pitch

@@ -119,10 +119,11 @@ def test_two_hands_type_a_phrase_key_by_key():
     assert env.sim.active[0] == 1  # q: the left hand
     push(env, "q", 6.0, steps=3)
     assert env.sim.active[0] == 0  # p: the right hand
-    push(env, "x", 6.0, steps=3)  # a typing error
+    push(env, "x", 6.0, steps=3)  # under the resting left hand: not typed
+    push(env, "m", 6.0, steps=3)  # near the right hand: a typing error
     *_, (_, _, terminated, truncated, info) = push(env, "p", 6.0, steps=3)
     assert terminated or truncated
-    assert info["episode_diagnostics"]["typed"] == "qxp"
+    assert info["episode_diagnostics"]["typed"] == "qmp"
     assert info["episode_metrics"]["cer"] == pytest.approx(1 / 2)
 
 
