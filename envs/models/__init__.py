@@ -173,18 +173,20 @@ def mirror_arm(spec: mujoco.MjSpec, arm: ArmModel, prefix: str = "left_") -> dic
     give the mirrored posture. Returns the new arm's end effector, joints and shoulder."""
     if arm.midline_y is None:
         raise EnvConfigError(f"model {arm.name!r} has no midline_y: it cannot be mirrored")
-    if any(g.type == mujoco.mjtGeom.mjGEOM_MESH for g in spec.geoms):
-        raise EnvConfigError(
-            f"model {arm.name!r} has mesh geoms, which are not mirrored; give a two-arm "
-            "model of your own instead"
-        )
     root_name = moving_root(spec, arm.end_effector)
     copy = spec.copy()
+    for mesh in copy.meshes:  # mirrored vertices (a negative scale flips the mesh)
+        mesh.scale = [mesh.scale[0], -mesh.scale[1], mesh.scale[2]]
     root = copy.body(root_name)
     parent = spec.body(root_name).parent
     compiled = spec.compile()
     data = mujoco.MjData(compiled)
     mujoco.mj_kinematics(compiled, data)
+    if not np.allclose(data.body(parent.name).xmat, np.eye(3).ravel(), atol=1e-9):
+        raise EnvConfigError(
+            f"model {arm.name!r}: its arm hangs from a rotated body ({parent.name!r}), which "
+            "mirror_arm does not handle; give a two-arm model of your own instead"
+        )
     parent_y = data.body(parent.name).xpos[1]
     local_mid = arm.midline_y - parent_y
     pos = [root.pos[0], 2 * local_mid - root.pos[1], root.pos[2]]

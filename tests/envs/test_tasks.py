@@ -136,11 +136,6 @@ def test_choice_reaction_contact_sensor_sees_a_real_press():
     assert sim.tip_force[0].max() > 0.0 or sim.counts[0, 2] > 0
 
 
-@pytest.fixture(scope="module")
-def mobl26_available():
-    pytest.importorskip("myo_sim", reason="model mobl26 needs myo-sim (installed by make test)")
-
-
 @pytest.mark.parametrize("task", TASKS)
 def test_every_task_runs_on_mobl26(task, mobl26_available):
     cfg = RewardConfig(effort_model="ejk", effort_weight=1.0)

@@ -152,3 +152,9 @@ def test_chained_practice_moves_on_after_a_press_and_stops_at_a_mistake():
     m = info["episode_metrics"]
     assert m["success_rate"] == pytest.approx(1 / 3)
     assert m["cer"] == pytest.approx(2 / 3)  # one substitution, one key never asked for
+
+
+def test_a_model_that_cannot_be_mirrored_is_refused_clearly(mobl26_available):
+    with pytest.raises(EnvConfigError, match="rotated body"):
+        envs.make("typing", model="mobl26", hands=2)
+    assert envs.make("typing", model="mobl26").action_space.shape == (26,)  # one hand types
