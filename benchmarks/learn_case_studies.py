@@ -4,8 +4,8 @@
         [--rewards distance+bonus,distance,bonus,...]
 
 Typing: PPO (16 batched envs, the sweeper's defaults) trains the right hand on its half of the
-keyboard, one key per episode, with the paper's reward (exponential distance w=1 + bonus
-w=30); every `--eval-every` steps both hands (the left one mirrored, driven by the same policy)
+keyboard with the paper's reward (exponential distance w=1 + bonus w=30), practising 5 keys in
+a row per episode (a mistake or time-out ends it) on a keyboard shifted by up to 3 cm; every `--eval-every` steps both hands (the left one mirrored, driven by the same policy)
 type the 50 fixed evaluation phrases key by key, and the character error rate is measured.
 `steps` / `wall_s`: the first evaluation with CER <= 10% (training wall time without the
 evaluations), or the budget; `cer`: that evaluation's CER. With --json one line
@@ -52,6 +52,7 @@ REMOTE_REWARDS = {
 }
 CER_TARGET = 0.10
 KEYS_PER_EPISODE = 5  # practice moving on from a pressed key, as typing a phrase needs
+KEYBOARD_JITTER = 0.03  # practice on shifted keyboards: the mirrored hand's keys sit elsewhere
 
 
 def typing_cer(model, phrases: list[str], hands: int = 2) -> tuple[float, list[str]]:
@@ -75,9 +76,8 @@ def learn_typing(reward: dict, budget: int, eval_every: int, seed: int = 0) -> d
 
     torch.set_num_threads(1)
     config = RewardConfig(distance_kind="exponential", **reward)
-    venv = BatchedVecEnv(
-        "typing", 16, reward=config, seed=seed * 1000, keys_per_episode=KEYS_PER_EPISODE
-    )
+    practice = {"keys_per_episode": KEYS_PER_EPISODE, "keyboard_jitter": KEYBOARD_JITTER}
+    venv = BatchedVecEnv("typing", 16, reward=config, seed=seed * 1000, **practice)
     model = PPO("MlpPolicy", venv, seed=seed, verbose=0, **PPO_DEFAULTS)
     train_s, curve = 0.0, []
     while model.num_timesteps < budget:

@@ -1,10 +1,12 @@
 # The paper's keyboard-typing case study: distance + bonus (w_bonus = 30), + DC effort,
 # distance only, bonus only (and the no-reward control, in the grid). The right hand trains on
-# its half of the keyboard, one key per episode; the evaluation types phrases of the fixed
-# evaluation set with both hands (the left one mirrored) and reports the CER.
+# its half of the keyboard, 5 keys in a row per episode on a keyboard shifted by up to 3 cm
+# (as benchmarks/learn_case_studies.py); the evaluation types phrases of the fixed evaluation
+# set with both hands (the left one mirrored) and reports the CER.
 study: typing_case_study
 task: typing
 model: arm
+task_kwargs: {keys_per_episode: 5, keyboard_jitter: 0.03}
 reward:
   bonus_weight: [0, 30]
   distance_kind: exponential
@@ -19,5 +21,5 @@ train:
   checkpoint_every: 250000
 evaluation:
   episodes: 10
-  task_kwargs: {phrase: true, hands: 2}
+  task_kwargs: {phrase: true, hands: 2, keyboard_jitter: 0}
 objective: success_rate   # characters typed right; `sweeper report` also plots the CER

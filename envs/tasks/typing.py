@@ -50,6 +50,7 @@ class TypingSim(TaskSim):
         key_travel: float = 0.008,
         key_stiffness: float = 600.0,
         keys_per_episode: int = 1,
+        keyboard_jitter: float = 0.0,
         **kwargs: Any,
     ) -> None:
         if hands not in (1, 2):
@@ -61,6 +62,9 @@ class TypingSim(TaskSim):
                 f"typing: activation_depth {activation_depth} must lie in (0, key_travel "
                 f"{key_travel})"
             )
+        if keyboard_jitter < 0:
+            raise EnvConfigError(f"typing: keyboard_jitter {keyboard_jitter!r} must be >= 0")
+        self.jitter = keyboard_jitter
         if keys_per_episode < 1:
             raise EnvConfigError(f"typing: keys_per_episode {keys_per_episode!r} must be >= 1")
         self.hands, self.phrase_mode = hands, phrase
@@ -81,6 +85,7 @@ class TypingSim(TaskSim):
         m = self.model
         self.key_qpos = np.array([m.joint(f"key_{k}").qposadr[0] for k in _names()])
         self.key_top = np.array([m.site(f"key_{k}_top").id for k in _names()])
+        self.mocap_pos = self.batch.bind("mocap_pos")
         self._hands_setup()
 
     # -------------------------------------------------------------------- the scene
@@ -105,10 +110,13 @@ class TypingSim(TaskSim):
             for c, key in enumerate(row):
                 h = c + ROW_STAGGER[r]
                 self.key_pos[key] = (x, arm.midline_y - (h - 4.5) * p, 0.5)
-        base = spec.worldbody.add_body(name="keyboard", pos=[cx, arm.midline_y, cz - 0.02])
+        # the keyboard is a mocap body, so that practice can shift it (keyboard_jitter)
+        self.keyboard_pos = np.array([cx, arm.midline_y, cz])
+        base = spec.worldbody.add_body(name="keyboard", pos=self.keyboard_pos, mocap=True)
         base.add_geom(
             name="keyboard_base",
             type=mujoco.mjtGeom.mjGEOM_BOX,
+            pos=[0, 0, -0.02],
             size=[2.3 * p, 5.6 * p, 0.01],
             contype=0,
             conaffinity=2,
@@ -116,7 +124,7 @@ class TypingSim(TaskSim):
         )
         for key, name in zip(KEYS, _names()):
             x, y, half_w = self.key_pos[key]
-            body = spec.worldbody.add_body(name=f"key_{name}", pos=[x, y, cz])
+            body = base.add_body(name=f"key_{name}", pos=[x - cx, y - arm.midline_y, 0.0])
             body.add_joint(
                 name=f"key_{name}",
                 type=mujoco.mjtJoint.mjJNT_SLIDE,
@@ -180,7 +188,17 @@ class TypingSim(TaskSim):
         )
 
     # -------------------------------------------------------------------- task hooks
+    def reset(self, ids: np.ndarray | list[int] | None = None) -> np.ndarray:
+        obs = super().reset(ids)
+        if self.jitter:  # the keyboard moved in reset_task: recompute the key positions
+            self.batch.forward(np.arange(self.n) if ids is None else np.asarray(ids, dtype=int))
+            obs = self.observation()
+        return obs
+
     def reset_task(self, i: int) -> None:
+        if self.jitter:  # practise on a keyboard shifted by up to `keyboard_jitter` (x, y)
+            shift = self.rngs[i].uniform(-self.jitter, self.jitter, 2)
+            self.mocap_pos[i, 0] = self.keyboard_pos + [shift[0], shift[1], 0.0]
         self.excitation[i] = 0.0
         self.was_pressed[i] = False
         self.typed[i] = []

@@ -158,3 +158,18 @@ def test_a_model_that_cannot_be_mirrored_is_refused_clearly(mobl26_available):
     with pytest.raises(EnvConfigError, match="rotated body"):
         envs.make("typing", model="mobl26", hands=2)
     assert envs.make("typing", model="mobl26").action_space.shape == (26,)  # one hand types
+
+
+def test_practice_can_shift_the_keyboard_and_observes_where_the_keys_are():
+    env = envs.make("typing", keyboard_jitter=0.03)
+    sim = env.sim
+    tops = []
+    for seed in (0, 1):
+        obs, _ = env.reset(seed=seed)
+        top = sim.site_xpos[0, sim.key_top[sim.target[0]]]
+        tip = sim.site_xpos[0, sim.ee]
+        np.testing.assert_allclose(obs[-6:-3], top - tip, rtol=1e-5, atol=1e-6)
+        tops.append(sim.site_xpos[0, sim.key_top].copy())
+    shift = tops[1] - tops[0]
+    assert 0 < np.abs(shift[0, :2]).max() <= 0.06 and np.allclose(shift, shift[0])  # rigidly
+    assert np.allclose(shift[:, 2], 0.0)
