@@ -26,6 +26,7 @@ ROWS = ("qwertyuiop", "asdfghjkl", "zxcvbnm")
 ROW_STAGGER = (0.0, 0.25, 0.75)  # a standard keyboard's row offsets, in key pitches
 SPACE_CENTRE, SPACE_WIDTH = 4.75, 5.0  # in pitches from the left edge of the top row
 KEYS = "".join(ROWS) + " "
+SPACE_INDEX = len(KEYS) - 1
 KEY_HEIGHT = 0.006  # half height of a key cap (m)
 
 
@@ -86,6 +87,7 @@ class TypingSim(TaskSim):
         self.key_qpos = np.array([m.joint(f"key_{k}").qposadr[0] for k in _names()])
         self.key_top = np.array([m.site(f"key_{k}_top").id for k in _names()])
         self.mocap_pos = self.batch.bind("mocap_pos")
+        self.space_sites = np.array([m.site("space_right").id, m.site("space_left").id])
         self._hands_setup()
 
     # -------------------------------------------------------------------- the scene
@@ -143,6 +145,11 @@ class TypingSim(TaskSim):
                 rgba=[0.92, 0.92, 0.9, 1],
             )
             body.add_site(name=f"key_{name}_top", pos=[0, 0, KEY_HEIGHT], size=[0.003, 0, 0])
+        # a thumb hits the space bar near its own end: one target point per hand
+        space = spec.body("key_space")
+        for side, sign in (("right", -1.0), ("left", 1.0)):
+            end = sign * (SPACE_WIDTH / 2 - 1.0) * p
+            space.add_site(name=f"space_{side}", pos=[0, end, KEY_HEIGHT], size=[0.003, 0, 0])
 
     def _hands_setup(self) -> None:
         """Index sets of each hand, and which hand types each key (the nearer shoulder)."""
@@ -223,7 +230,9 @@ class TypingSim(TaskSim):
         self.active[i] = self.key_hand[self.target[i]]
 
     def _target_point(self) -> np.ndarray:
-        return self.site_xpos[np.arange(self.n), self.key_top[self.target]]
+        sites = self.key_top[self.target]
+        sites = np.where(self.target == SPACE_INDEX, self.space_sites[self.active], sites)
+        return self.site_xpos[np.arange(self.n), sites]
 
     def _depths(self) -> np.ndarray:
         return np.clip(-self.qpos[:, self.key_qpos] / self.travel, 0.0, 1.0)
