@@ -73,10 +73,13 @@ def cancel(study: optuna.Study, timeout_s: float = 60.0) -> str:
             "with Ctrl-C (or SIGTERM)"
         )
     client = _client(job["cluster"])
-    client.stop_job(job["job_id"])
-    deadline = time.time() + timeout_s
-    state = str(client.get_job_status(job["job_id"]).value)
-    while state not in FINAL_STATES and time.time() < deadline:
-        time.sleep(1)
+    try:
+        client.stop_job(job["job_id"])
+        deadline = time.time() + timeout_s
         state = str(client.get_job_status(job["job_id"]).value)
+        while state not in FINAL_STATES and time.time() < deadline:
+            time.sleep(1)
+            state = str(client.get_job_status(job["job_id"]).value)
+    except RuntimeError as exc:  # the cluster no longer knows the job
+        raise SweeperError(f"job {job['job_id']} on {job['cluster']}: {exc}") from None
     return state
