@@ -5,7 +5,8 @@
 
 Typing: PPO (16 batched envs, the sweeper's defaults) trains the right hand on its half of the
 keyboard with the paper's reward (exponential distance w=1 + bonus w=30), practising 5 keys in
-a row per episode (a mistake or time-out ends it) on a keyboard shifted by up to 3 cm; every `--eval-every` steps both hands (the left one mirrored, driven by the same policy)
+a row per episode (a mistake or time-out ends it) on a keyboard shifted by up to 3 cm; every
+`--eval-every` steps both hands (the left one mirrored, driven by the same policy)
 type the 50 fixed evaluation phrases key by key, and the character error rate is measured.
 `steps` / `wall_s`: the first evaluation with CER <= 10% (training wall time without the
 evaluations), or the budget; `cer`: that evaluation's CER. With --json one line

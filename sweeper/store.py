@@ -230,21 +230,20 @@ def distributions(spec: SweepSpec) -> dict[str, BaseDistribution]:
     return dists
 
 
-def enqueue(
-    study: optuna.Study, trials: list[TrialConfig], again: bool = False, **attrs: Any
-) -> int:
+def enqueue(study: optuna.Study, trials: list[TrialConfig], **attrs: Any) -> int:
     """Enqueue trials not yet in the study (skip-if-exists); returns how many were added.
 
+    A trial that only ever FAILed (a worker that died more often than Ray retries, a driver
+    killed while re-enqueueing it) counts as not yet in the study, so `resume` runs it again;
+    one that is complete, pruned, running or waiting is never enqueued twice.
     `attrs` are extra user attributes of the new trials (the guideline tuner's round)."""
-    known = {key(t) for t in study.get_trials(deepcopy=False)}
+    known = {key(t) for t in study.get_trials(deepcopy=False) if t.state != TrialState.FAIL}
     added = 0
     for trial in trials:
-        if trial.key in known and not again:
+        if trial.key in known:
             continue
         study.enqueue_trial(
-            trial.params,
-            user_attrs={"config_id": trial.config_id, "seed": trial.seed, **attrs},
-            skip_if_exists=not again,
+            trial.params, user_attrs={"config_id": trial.config_id, "seed": trial.seed, **attrs}
         )
         added += 1
     return added

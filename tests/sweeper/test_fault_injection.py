@@ -6,6 +6,7 @@ import random
 import signal
 import subprocess
 import time
+from collections import Counter
 from pathlib import Path
 
 import optuna
@@ -49,9 +50,10 @@ def test_random_kills_of_workers_and_driver(tmp_path, ray_cluster, pg_study):
                 driver.kill()
                 kills["driver"] += 1
         _, err = driver.communicate(timeout=600)
-        if driver.returncode == 0:
-            break
-        assert driver.returncode == -signal.SIGKILL, err
+        assert driver.returncode in (0, -signal.SIGKILL), err
+        done = storage.get_all_trials(storage.get_study_id_from_name(pg_study), deepcopy=False)
+        if driver.returncode == 0 and sum(t.state.name == "COMPLETE" for t in done) == 20:
+            break  # else a trial failed more often than Ray retries: resume runs it again
     else:
         raise AssertionError("the sweep did not finish after 40 driver runs")
 
@@ -60,9 +62,11 @@ def test_random_kills_of_workers_and_driver(tmp_path, ray_cluster, pg_study):
     keys = [(t.user_attrs["config_id"], t.user_attrs["seed"]) for t in complete]
     retrained = sum(len(t.user_attrs["attempts"]) - 1 for t in complete)
     trained = sum(b - a for t in complete for a, b in t.user_attrs["attempts"])
+    failed = [t for t in trials if t.state.name != "COMPLETE"]
+    reasons = Counter(t.user_attrs.get("fail_reason", "")[:40] for t in failed)
     print(
         f"kills {kills}; trials {len(trials)} ({len(complete)} complete, "
-        f"{len(trials) - len(complete)} interrupted and re-enqueued); "
+        f"{len(trials) - len(complete)} interrupted and run again: {dict(reasons)}); "
         f"runs continued from a checkpoint {retrained}; "
         f"steps trained {trained} for a budget of {20 * STEPS}"
     )

@@ -225,3 +225,24 @@ def test_typing_sweep_evaluates_two_hands_typing_phrases(tmp_path, ray_cluster):
     evaluation = json.loads(open(trial.user_attrs["artifacts"]["evaluation"]).read())
     typed = evaluation[0]["typed"]
     assert isinstance(typed, str)  # what both hands typed, key by key
+
+
+def test_resume_runs_again_a_trial_that_only_failed(tmp_path, ray_cluster):
+    """A trial whose worker died more often than Ray retries is FAIL; resume runs it again
+    (here it crashes again), and never the completed one."""
+    db = tmp_path / "f.db"
+    storage = f"sqlite:///{db}"
+    crashes = tmp_path / "crashes.txt"
+    path = write_spec(
+        tmp_path, study="refail", task="tests.helpers.broken_env:CrashesWithBigBonusEnv"
+    )
+    path.write_text(
+        path.read_text().replace("distance_weight: [0, 1]", "distance_weight: [1]")
+        + f"objective: success_rate\ntask_kwargs: {{crash_log: {crashes}}}\n"
+    )
+    run_cli("submit", path, "--storage", storage, "--address", ray_cluster, check=True)
+    run_cli("resume", "refail", "--storage", storage, "--address", ray_cluster, check=True)
+    trials = load(db, "refail").get_trials()
+    by_bonus = {b: [t.state.name for t in trials if t.params["bonus_weight"] == b] for b in (0, 8)}
+    assert by_bonus == {0: ["COMPLETE"], 8: ["FAIL", "FAIL"]}
+    assert len(crashes.read_text().split()) == 2 * (1 + RAY_MAX_RETRIES)
