@@ -106,6 +106,10 @@ class TaskSim:
         dofs = [j.dofadr[0] for j in joints]
         self.arm_qpos = _as_slice([j.qposadr[0] for j in joints])
         self.arm_dofs = _as_slice(dofs)
+        # the observed arm (a two-hand task switches these to the active arm)
+        self.act_cols: slice | np.ndarray = slice(None)
+        self.shoulder = self.arm.shoulder
+        self.frame_sign = np.ones(3)  # (1, -1, 1) observes a mirrored arm as the right one
         work = [m.joint(j).dofadr[0] for j in self.arm.work_joints] or dofs
         self.batch = mujoco.batch.Batch(m, n, nthread=nthread, persistent=True)
         b = self.batch
@@ -215,16 +219,17 @@ class TaskSim:
         return reward, terminated, truncated, infos
 
     def observation(self) -> np.ndarray:
-        """Proprioception (joint angles, velocities, accelerations, muscle activations, end
-        effector position relative to the shoulder) followed by the task's observation."""
+        """Proprioception of the observed arm (joint angles, velocities, accelerations, muscle
+        activations, end effector position relative to the shoulder) followed by the task's
+        observation."""
         qpos = self.qpos[:, self.arm_qpos]
         parts = (
             np.sin(qpos),
             np.cos(qpos),
             self.qvel[:, self.arm_dofs] * QVEL_SCALE,
             np.clip(self.qacc[:, self.arm_dofs] * QACC_SCALE, -10.0, 10.0),
-            self.act,
-            self.site_xpos[:, self.ee] - self.arm.shoulder,
+            self.act[:, self.act_cols],
+            (self.site_xpos[:, self.ee] - self.shoulder) * self.frame_sign,
             self.task_observation(),
         )
         obs = np.empty((self.n, self.obs_dim), dtype=np.float32)

@@ -156,11 +156,11 @@ class TypingSim(TaskSim):
         m = self.model
         right = {
             "ee": self.ee,
-            "qpos": self.arm_qpos,
-            "dofs": self.arm_dofs,
-            "act": np.arange(len(self.muscles) // self.hands),
+            "arm_qpos": self.arm_qpos,
+            "arm_dofs": self.arm_dofs,
+            "act_cols": np.arange(len(self.muscles) // self.hands),
             "shoulder": self.arm.shoulder,
-            "sign": np.array([1.0, 1.0, 1.0]),
+            "frame_sign": np.ones(3),
         }
         self.hand_info = [right]
         right_keys = self._right_hand_keys()
@@ -170,11 +170,11 @@ class TypingSim(TaskSim):
             nact = len(self.muscles) // 2
             left = {
                 "ee": m.site(self.left["end_effector"]).id,
-                "qpos": np.array([m.joint(j).qposadr[0] for j in self.left["joints"]]),
-                "dofs": np.array([m.joint(j).dofadr[0] for j in self.left["joints"]]),
-                "act": np.arange(nact, 2 * nact),
+                "arm_qpos": np.array([m.joint(j).qposadr[0] for j in self.left["joints"]]),
+                "arm_dofs": np.array([m.joint(j).dofadr[0] for j in self.left["joints"]]),
+                "act_cols": np.arange(nact, 2 * nact),
                 "shoulder": self.left["shoulder"],
-                "sign": np.array([1.0, -1.0, 1.0]),  # mirrored: y flips
+                "frame_sign": np.array([1.0, -1.0, 1.0]),  # mirrored: y flips
             }
             self.hand_info.append(left)
             self.key_hand = np.where(right_keys, 0, 1)
@@ -228,6 +228,9 @@ class TypingSim(TaskSim):
         else:
             self.target[i] = self.own_keys[self.rngs[i].integers(len(self.own_keys))]
         self.active[i] = self.key_hand[self.target[i]]
+        if self.hands == 2:  # observe and drive the hand that types this key (n = 1)
+            for name, value in self.hand_info[self.active[i]].items():
+                setattr(self, name, value)
 
     def _target_point(self) -> np.ndarray:
         sites = self.key_top[self.target]
@@ -239,8 +242,7 @@ class TypingSim(TaskSim):
 
     def task_observation(self) -> np.ndarray:
         idx = np.arange(self.n)
-        hand = self.hand_info[self.active[0]]  # two hands run one simulation (n = 1)
-        tips, signs = self.site_xpos[:, hand["ee"]], hand["sign"]
+        tips = self.site_xpos[:, self.ee]
         depth = self._depths()
         target_depth = depth[idx, self.target]
         others = depth.copy()
@@ -248,7 +250,7 @@ class TypingSim(TaskSim):
         time = (self.trial_t / self.trial_steps_max)[:, None]
         return np.concatenate(
             [
-                (self._target_point() - tips) * signs,
+                (self._target_point() - tips) * self.frame_sign,
                 target_depth[:, None],
                 others.max(axis=1)[:, None],
                 time,
@@ -256,40 +258,19 @@ class TypingSim(TaskSim):
             axis=1,
         )
 
-    def observation(self) -> np.ndarray:
-        """The active hand's proprioception (mirrored for the left hand) and the task."""
-        if self.hands == 1:
-            return super().observation()
-        info = self.hand_info[self.active[0]]
-        qpos = self.qpos[:, info["qpos"]]
-        tip = self.site_xpos[:, info["ee"]]
-        parts = (
-            np.sin(qpos),
-            np.cos(qpos),
-            self.qvel[:, info["dofs"]] * 0.1,
-            np.clip(self.qacc[:, info["dofs"]] * 0.01, -10.0, 10.0),
-            self.act[:, info["act"]],
-            (tip - info["shoulder"]) * info["sign"],
-            self.task_observation(),
-        )
-        return np.concatenate(parts, axis=1).astype(np.float32)
-
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[dict]]:
         if self.hands == 1:
             return super().step(actions)
         # the one-hand action drives the active hand; the other hand keeps its last excitation,
         # resting where it pressed its last key (relaxed, it would fall onto the keyboard)
-        info = self.hand_info[self.active[0]]
-        self.excitation[:, info["act"]] = np.asarray(actions, dtype=float).reshape(self.n, -1)
-        self.ee = info["ee"]
+        self.excitation[:, self.act_cols] = np.asarray(actions, dtype=float).reshape(self.n, -1)
         return super().step(self.excitation)
 
     def _nearer_to_active_hand(self) -> np.ndarray:
         """(1, keys): keys whose top is nearer to the active fingertip than to the idle one."""
         tops = self.site_xpos[0, self.key_top]
-        active = self.hand_info[self.active[0]]["ee"]
         idle = self.hand_info[1 - self.active[0]]["ee"]
-        near_active = row_norm(tops - self.site_xpos[0, active])
+        near_active = row_norm(tops - self.site_xpos[0, self.ee])
         near_idle = row_norm(tops - self.site_xpos[0, idle])
         return (near_active <= near_idle)[None, :]
 

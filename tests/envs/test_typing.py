@@ -90,16 +90,15 @@ def test_phrase_set_is_large_short_typeable_and_fixed():
 
 
 def test_the_mirrored_hand_moves_as_the_mirror_image_of_the_right_hand():
-    one = envs.make("typing")
-    two = envs.make("typing", hands=2)
+    one = envs.make("typing", phrase=True)
+    two = envs.make("typing", hands=2, phrase=True)
+    left = {KEYS[k] for k in np.flatnonzero(two.sim.key_hand == 1)}
+    assert 0 < len(left) < len(KEYS) and "q" in left and "p" not in left
+    one.sim.next_phrase = "p"  # the right hand
+    two.sim.next_phrase = "q"  # the left hand
     one.reset(seed=0)
     two.reset(seed=0)
-    left_keys = np.flatnonzero(two.sim.key_hand == 1)
-    left = {KEYS[k] for k in left_keys}
-    assert 0 < len(left) < len(KEYS) and "q" in left and "p" not in left
-    for sim, hand in ((one.sim, 0), (two.sim, 1)):  # the right hand, then the left
-        sim.target[0] = left_keys[0] if hand else sim.own_keys[0]
-        sim.active[0] = hand
+    assert two.sim.active[0] == 1
     u = np.random.default_rng(0).uniform(0, 0.6, (30, 10))
     for a in u:
         obs_one = one.step(a)[0]
