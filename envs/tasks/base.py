@@ -203,11 +203,13 @@ class TaskSim:
         terminated = self.terminal & done
         truncated = done & ~terminated
         infos = self._infos(weighted, raw)
-        for name, weight, sign, extra_raw in out.extra:
-            for i, info in enumerate(infos):
-                info["reward_terms"][name] = sign * weight * float(extra_raw[i])
-                info["reward_raw"][name] = float(extra_raw[i])
-                info["reward_weights"] = {**info["reward_weights"], name: weight}
+        if out.extra:
+            weights = {**self.weights, **{name: w for name, w, _, _ in out.extra}}
+            for name, weight, sign, extra_raw in out.extra:
+                for i, info in enumerate(infos):
+                    info["reward_terms"][name] = sign * weight * float(extra_raw[i])
+                    info["reward_raw"][name] = float(extra_raw[i])
+                    info["reward_weights"] = weights
         for i in np.flatnonzero(done) if done.any() else ():
             infos[i]["episode_metrics"] = self.episode_metrics(i)
             infos[i]["episode_diagnostics"] = self.episode_diagnostics(i)
