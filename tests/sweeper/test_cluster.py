@@ -80,16 +80,18 @@ def test_killing_the_second_node_mid_trial_still_completes(tmp_path, head, secon
         stderr=subprocess.PIPE,
         text=True,
     )
-    # wait until both nodes train (2 trials running), then kill the second node's raylet
-    deadline = time.time() + 120
+    # wait until both nodes train and both running trials wrote a checkpoint, then kill the
+    # second node's raylet
+    runs = tmp_path / "runs" / "kill"
+    deadline = time.time() + 180
     while time.time() < deadline:
         try:
-            if sum(t.state.name == "RUNNING" for t in trials(db, "kill")) == 2:
-                break
+            running = sum(t.state.name == "RUNNING" for t in trials(db, "kill"))
         except KeyError:
-            pass
-        time.sleep(0.5)
-    time.sleep(4)  # into training, past the first checkpoint of some trials
+            running = 0
+        if running == 2 and len(list(runs.glob("*/checkpoint.zip"))) >= 2:
+            break
+        time.sleep(0.2)
     stop_ray_node(second_node, signal.SIGKILL)
     out, err = driver.communicate(timeout=600)
     assert driver.returncode == 0, err
