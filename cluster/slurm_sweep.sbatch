@@ -20,6 +20,9 @@ VENV=${VENV:-$HOME/reward-sweeper/.venv}          # made by `make venv` on a sha
 STORAGE=${SWEEPER_STORAGE:?set SWEEPER_STORAGE to a postgresql+psycopg:// URL}
 RAY_PORT=${RAY_PORT:-6379}
 export SWEEPER_STORAGE=$STORAGE
+# Ray >= 2.61 accepts only clients with the cluster's token; srun passes it to every node
+RAY_AUTH_TOKEN=${RAY_AUTH_TOKEN:-$(od -An -N32 -tx1 /dev/urandom | tr -d ' \n')}
+export RAY_AUTH_TOKEN
 # shellcheck source=/dev/null
 source "$VENV/bin/activate"
 

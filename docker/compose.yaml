@@ -1,4 +1,6 @@
-# A Ray cluster with PostgreSQL and optuna-dashboard on one host or a swarm:
+# A Ray cluster with PostgreSQL and optuna-dashboard on one host or a swarm (Ray >= 2.61 wants
+# the same token on every node and client: any long random string, e.g. `openssl rand -hex 32`):
+#   export RAY_AUTH_TOKEN=...
 #   docker compose -f docker/compose.yaml -p reward-sweeper up -d --scale ray-worker=4
 #   docker compose -f docker/compose.yaml -p reward-sweeper exec ray-head \
 #       sweeper submit /opt/reward-sweeper/studies/pointing_components.yaml --address ray-head:6379
@@ -11,6 +13,7 @@ x-sweeper: &sweeper
   environment:
     SWEEPER_STORAGE: postgresql+psycopg://sweeper:${POSTGRES_PASSWORD:-sweeper}@postgres:5432/sweeps
     MUJOCO_GL: egl
+    RAY_AUTH_TOKEN: ${RAY_AUTH_TOKEN:?set RAY_AUTH_TOKEN to a long random string, the token of this Ray cluster}
   volumes:
     - artifacts:/work/runs
   shm_size: 2gb  # Ray's object store lives in /dev/shm

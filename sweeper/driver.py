@@ -20,7 +20,7 @@ import optuna
 import ray
 from optuna.trial import TrialState
 
-from sweeper.errors import SpecError
+from sweeper.errors import SpecError, SweeperError
 from sweeper.expand import expand, trial_for
 from sweeper.spec import SweepSpec
 from sweeper.store import (
@@ -304,7 +304,14 @@ def start_ray(address: str | None, spec: SweepSpec) -> bool:
         }
     }
     if address:
-        ray.init(address=address, runtime_env=env, log_to_driver=False)
+        try:
+            ray.init(address=address, runtime_env=env, log_to_driver=False)
+        except getattr(ray.exceptions, "AuthenticationError", ()) as exc:  # Ray >= 2.52
+            raise SweeperError(
+                f"the Ray cluster at {address} refused this driver's token: set RAY_AUTH_TOKEN "
+                "(or ~/.ray/auth_token) to the cluster's token, which `ray get-auth-token` "
+                f"prints on the head node ({exc})"
+            ) from None
     else:
         ray.init(
             address="local",

@@ -7,12 +7,14 @@ and fails with a readable reason on diverging physics or NaN.
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import importlib
 import json
 import os
 import socket
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -40,6 +42,7 @@ PPO_DEFAULTS = {
 CHECKPOINT = "checkpoint.zip"
 CURVE = "curve.json"
 ATTEMPTS = "attempts.json"
+LOCK_WAIT_S = 300.0  # how long a trial waits for an earlier run of itself to be stopped
 
 Reporter = Callable[[int, float], bool]  # (step, objective) -> should the trial be pruned
 
@@ -50,6 +53,35 @@ class TrialFailed(SweeperError):
 
 class TrialPruned(SweeperError):
     """The pruner stopped the trial on its intermediate objective."""
+
+
+def write_atomic(path: Path, text: str) -> None:
+    """Replace `path` with `text` in one step: a process killed meanwhile leaves the old file."""
+    tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+@contextlib.contextmanager
+def exclusive(directory: Path, wait_s: float = LOCK_WAIT_S) -> Iterator[None]:
+    """Hold the trial folder's lock: a run of a trial whose earlier run is still being stopped
+    (the worker of a killed driver, say) waits for it instead of writing the same files."""
+    with open(directory / "trial.lock", "w") as lock:
+        deadline = time.monotonic() + wait_s
+        while True:
+            try:
+                fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                break
+            except BlockingIOError:
+                if time.monotonic() > deadline:
+                    raise TrialFailed(
+                        f"another process still runs this trial in {directory} after {wait_s:.0f} s"
+                    ) from None
+                time.sleep(0.5)
+        try:
+            yield
+        finally:
+            fcntl.flock(lock, fcntl.LOCK_UN)
 
 
 def make_env(spec: SweepSpec, reward: RewardConfig, evaluation: bool = False) -> gym.Env:
@@ -174,16 +206,16 @@ class TrialRunner:
         """Record how far this attempt trained (`attempts.json`: [start, reached] per run of
         the trial), so that the work lost to interruptions can be counted."""
         self.attempts[-1][1] = steps
-        (self.dir / ATTEMPTS).write_text(json.dumps(self.attempts))
+        write_atomic(self.dir / ATTEMPTS, json.dumps(self.attempts))
 
     def next_multiple(self, every: int) -> int:
         return (self.start_steps // every + 1) * every
 
     def save_checkpoint(self, model: Any) -> None:
-        tmp = self.dir / "checkpoint.tmp.zip"
+        tmp = self.dir / f"checkpoint.{os.getpid()}.tmp.zip"
         model.save(tmp)
         os.replace(tmp, self.dir / CHECKPOINT)
-        (self.dir / CURVE).write_text(json.dumps(self.curve))
+        write_atomic(self.dir / CURVE, json.dumps(self.curve))
         self.note_progress(int(model.num_timesteps))
 
     def intermediate(self, model: Any, steps: int) -> bool:
@@ -193,13 +225,17 @@ class TrialRunner:
         )
         value = result["metrics"].get(self.spec.objective_metric, float("nan"))
         self.curve.append([steps, value])
-        (self.dir / CURVE).write_text(json.dumps(self.curve))
+        write_atomic(self.dir / CURVE, json.dumps(self.curve))
         return bool(self.report and self.report(steps, value))
 
     def run(self) -> dict[str, Any]:
-        torch.set_num_threads(1)
         self.dir.mkdir(parents=True, exist_ok=True)
-        (self.dir / "worker.pid").write_text(str(os.getpid()))
+        with exclusive(self.dir):
+            return self._run()
+
+    def _run(self) -> dict[str, Any]:
+        torch.set_num_threads(1)
+        write_atomic(self.dir / "worker.pid", str(os.getpid()))
         t0, c0 = time.time(), time.process_time()
         spec = self.spec
         venv = make_vec_env(spec, self.reward, self.seed)
@@ -251,7 +287,7 @@ class TrialRunner:
             spec.evaluation.deterministic,
         )
         check_weights(final["applied_weights"], self.reward, "the evaluation env")
-        (self.dir / "evaluation.json").write_text(json.dumps(final["episodes"], default=float))
+        write_atomic(self.dir / "evaluation.json", json.dumps(final["episodes"], default=float))
         objective = final["metrics"].get(spec.objective_metric)
         if objective is None:
             raise TrialFailed(

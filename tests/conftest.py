@@ -16,6 +16,9 @@ from sweeper.store import open_storage
 ROOT = Path(__file__).resolve().parents[1]
 PG = "postgresql+psycopg://postgres@127.0.0.1:5432/test"  # the machine's PostgreSQL
 SWEEPER = [sys.executable, "-m", "sweeper.cli"]
+# Ray >= 2.61 requires a token on every cluster: our test clusters, their drivers and job
+# clients share one per test session (inherited by every subprocess through the environment)
+os.environ.setdefault("RAY_AUTH_TOKEN", uuid.uuid4().hex)
 
 TINY = """\
 study: {study}

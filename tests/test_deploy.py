@@ -25,13 +25,24 @@ def test_shell_scripts_pass_shellcheck():
     assert proc.returncode == 0, proc.stdout
 
 
-def test_compose_file_is_valid_and_shares_storage_and_artifacts():
-    proc = subprocess.run(
+def compose_config(**env):
+    return subprocess.run(
         [tool("docker-compose"), "-f", "docker/compose.yaml", "config"],
         cwd=ROOT,
         capture_output=True,
         text=True,
+        env={k: v for k, v in os.environ.items() if k != "RAY_AUTH_TOKEN"} | env,
     )
+
+
+def test_compose_file_refuses_to_start_a_cluster_without_a_token():
+    proc = compose_config()
+    assert proc.returncode != 0
+    assert "set RAY_AUTH_TOKEN" in proc.stderr
+
+
+def test_compose_file_is_valid_and_shares_storage_artifacts_and_token():
+    proc = compose_config(RAY_AUTH_TOKEN="0123abcd")
     assert proc.returncode == 0, proc.stderr
     services = yaml.safe_load(proc.stdout)["services"]
     assert set(services) == {"postgres", "ray-head", "ray-worker", "dashboard"}
@@ -40,6 +51,7 @@ def test_compose_file_is_valid_and_shares_storage_and_artifacts():
     for name in ("ray-head", "ray-worker", "dashboard"):
         service = services[name]
         assert service["environment"]["SWEEPER_STORAGE"].startswith("postgresql+psycopg://")
+        assert service["environment"]["RAY_AUTH_TOKEN"] == "0123abcd"
         assert any(v.startswith("artifacts:/work/runs") for v in service["volumes"])
 
 

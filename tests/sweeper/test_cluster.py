@@ -68,6 +68,22 @@ def test_trials_run_on_both_nodes(tmp_path, head, second_node):
     assert len(node_ids(done)) == 2  # one CPU per node: both nodes trained
 
 
+def test_a_driver_without_the_cluster_token_is_refused_clearly(tmp_path, head):
+    db = tmp_path / "token.db"
+    path = write_spec(tmp_path, study="token")
+    proc = subprocess.run(
+        [*SWEEPER, "submit", path, "--address", head["address"], "--storage", f"sqlite:///{db}"],
+        cwd=ROOT,
+        env={**os.environ, "PYTHONPATH": str(ROOT), "RAY_AUTH_TOKEN": "not-the-token"},
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert proc.returncode == 2, proc.stderr
+    assert f"the Ray cluster at {head['address']} refused this driver's token" in proc.stderr
+    assert "Traceback" not in proc.stderr
+
+
 def test_killing_the_second_node_mid_trial_still_completes(tmp_path, head, second_node):
     db = tmp_path / "kill.db"
     path = write_spec(tmp_path, study="kill", seeds=1, steps=12288, checkpoint=2048)

@@ -55,7 +55,8 @@ def test_random_kills_of_workers_and_driver(tmp_path, ray_cluster, pg_study):
         if driver.returncode == 0 and sum(t.state.name == "COMPLETE" for t in done) == 20:
             break  # else a trial failed more often than Ray retries: resume runs it again
     else:
-        raise AssertionError("the sweep did not finish after 40 driver runs")
+        reasons = Counter(t.user_attrs.get("fail_reason", "")[:200] for t in done)
+        raise AssertionError(f"the sweep did not finish after 40 driver runs: {dict(reasons)}")
 
     trials = optuna.load_study(study_name=pg_study, storage=storage).trials
     complete = [t for t in trials if t.state.name == "COMPLETE"]
