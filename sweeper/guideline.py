@@ -39,6 +39,8 @@ class GuidelineParams:
     one grid cell without skipping the working range."""
     distance_step: float = 2.0
     """Factor for the distance weight: the paper's grid doubles (0.125 ... 1)."""
+    distance_start: float = 1.0
+    """Distance weight of the start (G1); G5 restores it while lowering a dominating effort."""
     effort_start: float = 1.0
     """Effort weight when an effort model is added: the paper's baseline w_effort = 1 (G4)."""
     effort_step: float = 5.0
@@ -104,7 +106,7 @@ def start_config(task: str, params: GuidelineParams) -> dict[str, Any]:
         {
             "bonus_weight": bonus,
             "distance_kind": "exponential",
-            "distance_weight": 1.0,
+            "distance_weight": params.distance_start,
             "effort_model": "zero",
             "effort_weight": 0.0,
         }
@@ -200,12 +202,19 @@ def decide(
     if far or frozen:
         what = "freezes" if frozen else "fails to approach the target"
         if reward["effort_model"] != "zero":
-            lowered = reward["effort_weight"] / p.effort_step
+            # a frozen arm is effort outweighing everything: two steps down at once
+            lowered = reward["effort_weight"] / p.effort_step ** (2 if frozen else 1)
             if lowered < p.effort_min:
-                return propose("G5", f"{what}: drop the effort term", effort_model="zero")
-            return propose(
-                "G5", f"{what}: lower the effort weight to {lowered:g}", effort_weight=lowered
-            )
+                change, actions = {"effort_model": "zero"}, ["drop the effort term"]
+            else:
+                change, actions = (
+                    {"effort_weight": lowered},
+                    [f"lower the effort weight to {lowered:g}"],
+                )
+            if reward["distance_weight"] < p.distance_start:  # "or increase the distance weight"
+                change["distance_weight"] = p.distance_start
+                actions.append(f"raise the distance weight to {p.distance_start:g}")
+            return propose("G5", f"{what}: {' and '.join(actions)}", **change)
         raised = reward["distance_weight"] * p.distance_step
         return propose(
             "G5", f"{what}: raise the distance weight to {raised:g}", distance_weight=raised

@@ -75,7 +75,8 @@ def exclusive(directory: Path, wait_s: float = LOCK_WAIT_S) -> Iterator[None]:
             except BlockingIOError:
                 if time.monotonic() > deadline:
                     raise TrialFailed(
-                        f"another process still runs this trial in {directory} after {wait_s:.0f} s"
+                        f"another process still runs this trial in {directory} "
+                        f"after {wait_s:.0f} s"
                     ) from None
                 time.sleep(0.5)
         try:

@@ -90,10 +90,21 @@ def test_g4_adds_dc_effort_on_tremor_and_on_wrong_body_part():
     assert d.guideline == "G4"  # success alone does not stop an unstable policy
 
 
-@pytest.mark.parametrize("diag", [{"closest_approach": 4.0}, {"movement": 0.001}])
-def test_g5_lowers_effort_when_not_approaching_or_frozen(diag):
+@pytest.mark.parametrize("diag, steps", [({"closest_approach": 4.0}, 1), ({"movement": 0.001}, 2)])
+def test_g5_lowers_effort_when_not_approaching_or_frozen(diag, steps):
     d = next_([round_(reward(effort_model="jac", effort_weight=20.0), 0.0, **diag)])
-    assert d.guideline == "G5" and d.reward["effort_weight"] == 20.0 / P.effort_step
+    assert d.guideline == "G5" and d.reward["effort_weight"] == 20.0 / P.effort_step**steps
+    assert d.reward["distance_weight"] == 1.0  # unchanged at the start value
+    # a weak distance term is raised back to the start value in the same step
+    d = next_(
+        [round_(reward(effort_model="jac", effort_weight=20.0, distance_weight=0.1), 0.0, **diag)]
+    )
+    assert d.reward["effort_weight"] == 20.0 / P.effort_step**steps
+    assert d.reward["distance_weight"] == P.distance_start
+    assert "raise the distance weight to 1" in d.action
+    # an effort weight that would fall below the minimum is dropped
+    d = next_([round_(reward(effort_model="jac", effort_weight=0.2), 0.0, **diag)])
+    assert d.reward["effort_model"] == "zero" and "drop the effort term" in d.action
     # without effort, G5 raises the distance weight instead
     d = next_([round_(reward(), 0.0, **diag)])
     assert d.guideline == "G5" and d.reward["distance_weight"] == 2.0
