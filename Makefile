@@ -34,7 +34,7 @@ system-deps:
 	  || { apt-get update -q && apt-get install -y -q --no-install-recommends $$missing; }; fi
 
 test: venv
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q --durations=15
 
 test-fast: venv
 	$(BIN)/python -m pytest -q -m "not slow"

@@ -18,6 +18,7 @@ import argparse
 import json
 import os
 import statistics
+import sys
 import tempfile
 from pathlib import Path
 
@@ -85,6 +86,8 @@ def run(method: str, task: str, rep: int, args: argparse.Namespace, root: Path) 
     # one training at a time: the count of trainings until success is what is compared
     driver.submit(parsed, max_parallel=1, stop_at=TARGET)
     study, _ = load_study(name, open_storage(parsed.storage))
+    for t in sorted(study.get_trials(), key=lambda t: t.number):  # the trace, for the reader
+        print(f"  {name} #{t.number}: {t.user_attrs.get('reward')} -> {t.value}", file=sys.stderr)
     return trainings_to_target(study)
 
 
