@@ -2,8 +2,10 @@
 
     python benchmarks/orchestration_overhead.py [--json]
 
-overhead_s_per_trial: (sweep wall time after Ray started) / trials - the same trial's wall time
-when `run_trial` is called directly, with trainings of --short-steps steps, one at a time.
+overhead_s_per_trial: (sweep wall time) / trials - the same trial's wall time when `run_trial`
+is called directly, with trainings of --short-steps steps, one at a time. Both paths are first
+warmed up by one short training (in the benchmark process; in each Ray worker, through a
+warm-up sweep); that one-time start-up of a sweep, with Ray's start, is sweep_start_up_s.
 speedup_2_vs_1: wall time of 2 trainings of >= 30 s run one at a time over the same 2 run two
 at a time (local Ray, one CPU per trial); hardware_speedup_2_vs_1: the same two trainings
 without the sweeper, in two plain processes, the machine's own ceiling.
@@ -28,6 +30,8 @@ from sweeper.expand import expand
 from sweeper.spec import parse_spec
 from sweeper.trial import run_trial
 
+WARM_UP_STEPS = 2048
+
 
 def spec_for(root: Path, study: str, steps: int, configs: int) -> dict:
     return {
@@ -41,18 +45,33 @@ def spec_for(root: Path, study: str, steps: int, configs: int) -> dict:
     }
 
 
-def sweep_wall(spec_dict: dict, parallel: int) -> float:
-    """Wall seconds of a sweep, after Ray started and its workers imported the trainer (the
-    one-time start-up of a sweep), from the first dispatch to the last result."""
+def warm_up_spec(spec_dict: dict, trials: int) -> dict:
+    """A short sweep of `trials` trainings that touches every code path once (imports, model
+    compilation, torch's first steps): the warm-up both the direct and the swept path get."""
+    steps = WARM_UP_STEPS
+    return {
+        **spec_dict,
+        "study": f"{spec_dict['study']}_warmup",
+        "reward": {"bonus_weight": [1.0 + i for i in range(trials)]},
+        "train": {"total_timesteps": steps, "eval_every": steps, "checkpoint_every": steps},
+    }
+
+
+def sweep_wall(spec_dict: dict, parallel: int) -> tuple[float, float]:
+    """Wall seconds of a sweep from the first dispatch to the last result, after the one-time
+    start-up of a sweep (Ray started, each worker warmed up by one short training), and the
+    seconds that start-up took."""
     spec = parse_spec(spec_dict)
+    start = time.perf_counter()
     driver.start_ray(None, spec)
-    driver.warm_workers(parallel, 1.0)
+    driver.submit(parse_spec(warm_up_spec(spec_dict, parallel)), max_parallel=parallel)
+    start_up = time.perf_counter() - start
     start = time.perf_counter()
     final = driver.submit(spec, max_parallel=parallel)
     wall = time.perf_counter() - start
     ray.shutdown()
     assert final["complete"] == len(expand(spec)), final
-    return wall
+    return wall, start_up
 
 
 def main() -> None:
@@ -66,15 +85,16 @@ def main() -> None:
         root = Path(tmp)
         short = parse_spec(spec_for(root, "direct", args.short_steps, 1))
         (trial,) = expand(short)
-        run_trial(short, trial.reward, 0, root / "warmup")  # imports and caches warm
+        warm = parse_spec(warm_up_spec(spec_for(root, "direct", args.short_steps, 1), 1))
+        run_trial(warm, trial.reward, 0, root / "warmup")  # the same warm-up as a worker's
         start = time.perf_counter()
         for i in range(args.trials):
             run_trial(short, trial.reward, i, root / f"direct{i}")
         direct = (time.perf_counter() - start) / args.trials
-        swept = sweep_wall(spec_for(root, "overhead", args.short_steps, args.trials), 1)
+        swept, start_up = sweep_wall(spec_for(root, "overhead", args.short_steps, args.trials), 1)
         overhead = swept / args.trials - direct
-        one = sweep_wall(spec_for(root, "serial", args.long_steps, 2), 1)
-        two = sweep_wall(spec_for(root, "parallel", args.long_steps, 2), 2)
+        one, _ = sweep_wall(spec_for(root, "serial", args.long_steps, 2), 1)
+        two, _ = sweep_wall(spec_for(root, "parallel", args.long_steps, 2), 2)
         long = parse_spec(spec_for(root, "raw", args.long_steps, 2))
 
         def jobs(tag: str) -> list[tuple]:
@@ -94,6 +114,7 @@ def main() -> None:
         "speedup_2_vs_1": round(one / two, 3),
         "hardware_speedup_2_vs_1": round(raw_one / raw_two, 3),
         "direct_trial_s": round(direct, 2),
+        "sweep_start_up_s": round(start_up, 1),
         "long_trial_s": round(one / 2, 1),
     }
     if args.json:

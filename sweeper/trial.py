@@ -11,6 +11,7 @@ import contextlib
 import fcntl
 import importlib
 import json
+import logging
 import os
 import socket
 import time
@@ -44,6 +45,7 @@ CURVE = "curve.json"
 ATTEMPTS = "attempts.json"
 LOCK_WAIT_S = 300.0  # how long a trial waits for an earlier run of itself to be stopped
 
+log = logging.getLogger(__name__)
 Reporter = Callable[[int, float], bool]  # (step, objective) -> should the trial be pruned
 
 
@@ -229,6 +231,20 @@ class TrialRunner:
         write_atomic(self.dir / CURVE, json.dumps(self.curve))
         return bool(self.report and self.report(steps, value))
 
+    def _load_checkpoint(self, algorithm: type, venv: VecEnv) -> Any:
+        """The model of the latest checkpoint; None (and the file set aside as
+        checkpoint.unreadable.zip) when it cannot be read, so the trial starts over instead of
+        failing on every run."""
+        checkpoint = self.dir / CHECKPOINT
+        try:
+            return algorithm.load(checkpoint, env=venv, device=self.spec.train.device)
+        except Exception as exc:
+            os.replace(checkpoint, self.dir / "checkpoint.unreadable.zip")
+            log.warning(
+                "checkpoint %s is unreadable (%s); training from the start", checkpoint, exc
+            )
+            return None
+
     def run(self) -> dict[str, Any]:
         self.dir.mkdir(parents=True, exist_ok=True)
         with exclusive(self.dir):
@@ -243,9 +259,8 @@ class TrialRunner:
         self.eval_env = make_env(spec, self.reward, evaluation=True)
         algorithm = ALGORITHMS[spec.train.algorithm]
         checkpoint = self.dir / CHECKPOINT
-        resumed = checkpoint.exists()
-        if resumed:
-            model = algorithm.load(checkpoint, env=venv, device=spec.train.device)
+        model = self._load_checkpoint(algorithm, venv) if checkpoint.exists() else None
+        if model is not None:
             self.start_steps = model.num_timesteps
             if (self.dir / CURVE).exists():
                 self.curve = json.loads((self.dir / CURVE).read_text())

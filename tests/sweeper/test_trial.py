@@ -1,4 +1,5 @@
-"""The trial folder is written by one run at a time, and its files are replaced whole."""
+"""The trial folder is written by one run at a time, its files are replaced whole, and an
+unreadable checkpoint does not fail the trial on every run."""
 
 import subprocess
 import sys
@@ -6,7 +7,10 @@ import time
 
 import pytest
 
-from sweeper.trial import TrialFailed, exclusive, write_atomic
+from sweeper.expand import expand
+from sweeper.spec import load_spec
+from sweeper.trial import TrialFailed, exclusive, run_trial, write_atomic
+from tests.conftest import write_spec
 
 
 def test_a_second_run_of_a_trial_waits_for_the_first_and_gives_up_with_a_reason(tmp_path):
@@ -57,3 +61,15 @@ def test_write_atomic_replaces_the_file_and_leaves_no_temporary(tmp_path):
     write_atomic(path, "[[0, 1024]]")
     assert path.read_text() == "[[0, 1024]]"
     assert [p.name for p in tmp_path.iterdir()] == ["attempts.json"]
+
+
+def test_an_unreadable_checkpoint_is_set_aside_and_the_trial_trains_from_the_start(tmp_path):
+    spec = load_spec(write_spec(tmp_path, steps=1024))
+    (config, *_) = expand(spec)
+    trial_dir = tmp_path / "trial"
+    trial_dir.mkdir()
+    (trial_dir / "checkpoint.zip").write_bytes(b"not a zip: a disk that failed mid-write")
+    result = run_trial(spec, config.reward, 0, trial_dir)
+    assert result["steps"] == 1024 and result["resumed_from"] == 0
+    assert (trial_dir / "checkpoint.unreadable.zip").read_bytes().startswith(b"not a zip")
+    assert (trial_dir / "checkpoint.zip").stat().st_size > 1000  # a real one now
