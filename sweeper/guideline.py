@@ -197,28 +197,30 @@ def decide(
     if reward["bonus_weight"] == 0.0:
         start = p.bonus_one_shot if one_shot else p.bonus_per_step
         return propose("G2", f"no task bonus: add one (w={start:g})", bonus_weight=start)
+
+    def balance(what: str, effort_steps: int) -> Decision:
+        """G5, effort against guidance: lower the effort weight (drop it below the minimum) and
+        bring a weak distance weight back to the start; without effort, raise the distance."""
+        if reward["effort_model"] == "zero":
+            raised = reward["distance_weight"] * p.distance_step
+            return propose(
+                "G5", f"{what}: raise the distance weight to {raised:g}", distance_weight=raised
+            )
+        lowered = reward["effort_weight"] / p.effort_step**effort_steps
+        change: dict[str, Any] = {"effort_weight": lowered}
+        actions = [f"lower the effort weight to {lowered:g}"]
+        if lowered < p.effort_min:
+            change, actions = {"effort_model": "zero"}, ["drop the effort term"]
+        if reward["distance_weight"] < p.distance_start:  # "or increase the distance weight"
+            change["distance_weight"] = p.distance_start
+            actions.append(f"raise the distance weight to {p.distance_start:g}")
+        return propose("G5", f"{what}: {' and '.join(actions)}", **change)
+
     far = d.get("closest_approach", 0.0) > p.approach_ratio
     frozen = d.get("movement", 1.0) < p.frozen_movement
     if far or frozen:
-        what = "freezes" if frozen else "fails to approach the target"
-        if reward["effort_model"] != "zero":
-            # a frozen arm is effort outweighing everything: two steps down at once
-            lowered = reward["effort_weight"] / p.effort_step ** (2 if frozen else 1)
-            if lowered < p.effort_min:
-                change, actions = {"effort_model": "zero"}, ["drop the effort term"]
-            else:
-                change, actions = (
-                    {"effort_weight": lowered},
-                    [f"lower the effort weight to {lowered:g}"],
-                )
-            if reward["distance_weight"] < p.distance_start:  # "or increase the distance weight"
-                change["distance_weight"] = p.distance_start
-                actions.append(f"raise the distance weight to {p.distance_start:g}")
-            return propose("G5", f"{what}: {' and '.join(actions)}", **change)
-        raised = reward["distance_weight"] * p.distance_step
-        return propose(
-            "G5", f"{what}: raise the distance weight to {raised:g}", distance_weight=raised
-        )
+        # a frozen arm is effort outweighing everything: two steps down at once
+        return balance("freezes" if frozen else "fails to approach the target", 2 if frozen else 1)
     if shaky:
         evidence.update(shaky)
         if reward["effort_model"] == "zero":
@@ -249,12 +251,7 @@ def decide(
             f"per-step bonus and inaccurate tracking: keep the bonus low ({lowered:g})",
             bonus_weight=lowered,
         )
-    raised = reward["distance_weight"] * p.distance_step
-    return propose(
-        "G5",
-        f"approaches without reaching: raise the distance weight to {raised:g}",
-        distance_weight=raised,
-    )
+    return balance("approaches without reaching", 1)
 
 
 def best_round(history: list[Round], metric: str, p: GuidelineParams) -> dict[str, Any]:

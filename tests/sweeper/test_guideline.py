@@ -110,6 +110,15 @@ def test_g5_lowers_effort_when_not_approaching_or_frozen(diag, steps):
     assert d.guideline == "G5" and d.reward["distance_weight"] == 2.0
 
 
+def test_g5_lowers_effort_before_raising_distance_when_approaching_without_reaching():
+    near = {"closest_approach": 0.5, "reached_rate": 0.1}
+    d = next_([round_(reward(effort_model="jac", effort_weight=4.0), 0.0, **near)])
+    assert d.guideline == "G5" and d.reward["effort_weight"] == 4.0 / P.effort_step
+    assert d.reward["distance_weight"] == 1.0 and "approaches without reaching" in d.action
+    d = next_([round_(reward(), 0.0, **near)])  # no effort to lower: more guidance
+    assert d.guideline == "G5" and d.reward["distance_weight"] == 2.0
+
+
 def test_g5_raises_effort_on_instability_with_effort():
     d = next_(
         [round_(reward(effort_model="dc", effort_weight=1.0), 0.4, tremor=P.tremor_limit * 3)]
