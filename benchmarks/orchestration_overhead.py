@@ -5,7 +5,10 @@
 overhead_s_per_trial: (sweep wall time) / trials - the same trial's wall time when `run_trial`
 is called directly, with trainings of --short-steps steps, one at a time. Both paths are first
 warmed up by one short training (in the benchmark process; in each Ray worker, through a
-warm-up sweep); that one-time start-up of a sweep, with Ray's start, is sweep_start_up_s.
+warm-up sweep); that one-time start-up of a sweep, with Ray's start, is sweep_start_up_s. The
+direct trainings run before and after the sweep (their mean is the reference).
+dispatch_store_s_per_trial: the part of the overhead outside the trainer: sweep wall time minus
+the trainer's own wall time inside the workers, per trial (Ray dispatch, store, result).
 speedup_2_vs_1: wall time of 2 trainings of >= 30 s run one at a time over the same 2 run two
 at a time (local Ray, one CPU per trial); hardware_speedup_2_vs_1: the same two trainings
 without the sweeper, in two plain processes, the machine's own ceiling.
@@ -28,6 +31,7 @@ import ray
 from sweeper import driver
 from sweeper.expand import expand
 from sweeper.spec import parse_spec
+from sweeper.store import load_study, open_storage
 from sweeper.trial import run_trial
 
 WARM_UP_STEPS = 2048
@@ -74,6 +78,12 @@ def sweep_wall(spec_dict: dict, parallel: int) -> tuple[float, float]:
     return wall, start_up
 
 
+def trainer_seconds(spec_dict: dict) -> float:
+    """The trainer's own wall seconds inside the workers (`wall_s` of run_trial), summed."""
+    study, _ = load_study(spec_dict["study"], open_storage(spec_dict["storage"]))
+    return sum(t.user_attrs["wall_s"] for t in study.get_trials() if t.state.name == "COMPLETE")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", action="store_true")
@@ -87,12 +97,20 @@ def main() -> None:
         (trial,) = expand(short)
         warm = parse_spec(warm_up_spec(spec_for(root, "direct", args.short_steps, 1), 1))
         run_trial(warm, trial.reward, 0, root / "warmup")  # the same warm-up as a worker's
-        start = time.perf_counter()
-        for i in range(args.trials):
-            run_trial(short, trial.reward, i, root / f"direct{i}")
-        direct = (time.perf_counter() - start) / args.trials
-        swept, start_up = sweep_wall(spec_for(root, "overhead", args.short_steps, args.trials), 1)
+
+        def direct_trials(tag: str) -> float:
+            start = time.perf_counter()
+            for i in range(args.trials):
+                run_trial(short, trial.reward, i, root / f"{tag}{i}")
+            return (time.perf_counter() - start) / args.trials
+
+        before = direct_trials("direct_before")
+        overhead_spec = spec_for(root, "overhead", args.short_steps, args.trials)
+        swept, start_up = sweep_wall(overhead_spec, 1)
+        # the direct trainings before and after the sweep: drift of the machine averages out
+        direct = (before + direct_trials("direct_after")) / 2
         overhead = swept / args.trials - direct
+        dispatch_store = (swept - trainer_seconds(overhead_spec)) / args.trials
         one, _ = sweep_wall(spec_for(root, "serial", args.long_steps, 2), 1)
         two, _ = sweep_wall(spec_for(root, "parallel", args.long_steps, 2), 2)
         long = parse_spec(spec_for(root, "raw", args.long_steps, 2))
@@ -111,6 +129,7 @@ def main() -> None:
     result = {
         "overhead_s_per_trial": round(overhead, 3),
         "overhead_fraction": round(overhead / direct, 4),
+        "dispatch_store_s_per_trial": round(dispatch_store, 3),
         "speedup_2_vs_1": round(one / two, 3),
         "hardware_speedup_2_vs_1": round(raw_one / raw_two, 3),
         "direct_trial_s": round(direct, 2),
