@@ -13,19 +13,25 @@ from sweeper.trial import TrialFailed, exclusive, run_trial, write_atomic
 from tests.conftest import write_spec
 
 
-def test_a_second_run_of_a_trial_waits_for_the_first_and_gives_up_with_a_reason(tmp_path):
+def hold_lock(directory, seconds):
+    """Another process holding the trial folder's lock for `seconds`, once it holds it."""
     holder = subprocess.Popen(
         [
             sys.executable,
             "-c",
-            "import sys, time; from pathlib import Path; from sweeper.trial import exclusive\n"
-            f"with exclusive(Path({str(tmp_path)!r})):\n"
-            "    print('held', flush=True); time.sleep(3)",
+            "import time; from pathlib import Path; from sweeper.trial import exclusive\n"
+            f"with exclusive(Path({str(directory)!r})):\n"
+            f"    print('held', flush=True); time.sleep({seconds})",
         ],
         stdout=subprocess.PIPE,
         text=True,
     )
     assert holder.stdout.readline().strip() == "held"
+    return holder
+
+
+def test_a_second_run_of_a_trial_waits_for_the_first_and_gives_up_with_a_reason(tmp_path):
+    holder = hold_lock(tmp_path, 3)
     with pytest.raises(TrialFailed, match="another process still runs this trial"):
         with exclusive(tmp_path, wait_s=0.5):
             pass
@@ -37,18 +43,7 @@ def test_a_second_run_of_a_trial_waits_for_the_first_and_gives_up_with_a_reason(
 
 
 def test_the_lock_is_let_go_when_its_holder_is_killed(tmp_path):
-    holder = subprocess.Popen(
-        [
-            sys.executable,
-            "-c",
-            "import time; from pathlib import Path; from sweeper.trial import exclusive\n"
-            f"with exclusive(Path({str(tmp_path)!r})):\n"
-            "    print('held', flush=True); time.sleep(60)",
-        ],
-        stdout=subprocess.PIPE,
-        text=True,
-    )
-    assert holder.stdout.readline().strip() == "held"
+    holder = hold_lock(tmp_path, 60)
     holder.kill()
     holder.wait(timeout=30)
     with exclusive(tmp_path, wait_s=5):
