@@ -125,8 +125,9 @@ class Effort:
             value = CTC_C1 * np.sum(u * u, axis=1) + CTC_C2 * np.sum(dtau * dtau, axis=1)
         else:  # ejk
             value = ejk(u, qacc, self.prev_qacc, qvel, tau, self.dt, self.work_dofs)
-        self.prev_qacc[:] = qacc
-        self.prev_tau[:] = tau
+        if m in ("ctc", "ejk"):  # the models that use the previous step
+            self.prev_qacc[:] = qacc
+            self.prev_tau[:] = tau
         return value
 
 
@@ -162,8 +163,7 @@ def compose(
     The weighted terms carry their sign (distance and effort are negative), so
     reward == weighted.sum(axis=1) exactly.
     """
-    raw = np.empty((len(bonus), 3))
-    raw[:, 0], raw[:, 1], raw[:, 2] = bonus, distance, effort
+    raw = np.array((bonus, distance, effort), dtype=float).T
     signed = (config.bonus_weight, -config.distance_weight, -config.effort_weight)
     weighted = raw * signed
     reward = weighted[:, 0] + weighted[:, 1] + weighted[:, 2]

@@ -38,7 +38,27 @@ def _as_slice(indices: list[int]) -> slice | np.ndarray:
 
 def row_norm(x: np.ndarray) -> np.ndarray:
     """Euclidean norm of each row (faster than np.linalg.norm for small arrays)."""
-    return np.sqrt(np.einsum("ij,ij->i", x, x))
+    return np.sqrt(np.add.reduce(x * x, axis=1))
+
+
+def path_diagnostics(tips: np.ndarray, inside: np.ndarray, dt: float) -> dict[str, float]:
+    """Movement diagnostics of an end-effector path sampled every dt (positions (T + 1, 3) at
+    steps 0..T, and whether it was inside the target at each step).
+
+    jerk: RMS fingertip jerk (m/s^3, third differences, so from step 3 on); tremor: the same
+    while inside the target (a policy that trembles where it should hold still shows it high);
+    movement: path length per second (m/s; near 0 for a frozen arm).
+    """
+    steps = max(len(tips) - 1, 1)
+    step_lengths = row_norm(np.diff(tips, axis=0)) if len(tips) > 1 else np.zeros(0)
+    jerk = np.diff(tips, n=3, axis=0) / dt**3 if len(tips) > 3 else np.zeros((0, 3))
+    jerk_sq = np.sum(jerk * jerk, axis=1)
+    holding = inside[3:]
+    return {
+        "jerk": float(np.sqrt(jerk_sq.sum() / max(steps - 2, 1))),
+        "tremor": float(np.sqrt(jerk_sq[holding].sum() / max(holding.sum(), 1))),
+        "movement": float(step_lengths.sum() / (steps * dt)),
+    }
 
 
 @dataclass
@@ -179,7 +199,7 @@ class TaskSim:
         Returns (reward, terminated, truncated, infos); observations follow from
         `observation()`. Finished simulations are not reset here.
         """
-        u = np.clip(np.asarray(actions, dtype=float).reshape(self.n, -1), 0.0, 1.0)
+        u = np.minimum(np.maximum(np.asarray(actions, dtype=float).reshape(self.n, -1), 0.0), 1.0)
         self.ctrl[:, self.muscles] = u
         sensors = None
         if self.substep_sensors:
@@ -187,7 +207,7 @@ class TaskSim:
             self.batch.forward(stage=VEL_STAGE)
         else:
             self.batch.step(nstep=self.frame_skip, stage=VEL_STAGE)
-        diverged = ~(np.isfinite(self.qvel).all(axis=1) & (np.abs(self.qvel) < 1e3).all(axis=1))
+        diverged = ~(np.abs(self.qvel).max(axis=1) < 1e3)  # also true for NaN or inf
         tip = self.site_xpos[:, self.ee].copy()
         self.t += 1
         self.trial_t += 1
@@ -210,7 +230,7 @@ class TaskSim:
                     info["reward_terms"][name] = sign * weight * float(extra_raw[i])
                     info["reward_raw"][name] = float(extra_raw[i])
                     info["reward_weights"] = weights
-        for i in np.flatnonzero(done) if done.any() else ():
+        for i in done.nonzero()[0]:
             infos[i]["episode_metrics"] = self.episode_metrics(i)
             infos[i]["episode_diagnostics"] = self.episode_diagnostics(i)
             if diverged[i]:
@@ -225,22 +245,17 @@ class TaskSim:
         activations, end effector position relative to the shoulder) followed by the task's
         observation."""
         qpos = self.qpos[:, self.arm_qpos]
+        qacc = self.qacc[:, self.arm_dofs] * QACC_SCALE
         parts = (
             np.sin(qpos),
             np.cos(qpos),
             self.qvel[:, self.arm_dofs] * QVEL_SCALE,
-            np.clip(self.qacc[:, self.arm_dofs] * QACC_SCALE, -10.0, 10.0),
+            np.minimum(np.maximum(qacc, -10.0, out=qacc), 10.0, out=qacc),
             self.act[:, self.act_cols],
             (self.site_xpos[:, self.ee] - self.shoulder) * self.frame_sign,
             self.task_observation(),
         )
-        obs = np.empty((self.n, self.obs_dim), dtype=np.float32)
-        start = 0
-        for part in parts:
-            end = start + part.shape[1]
-            obs[:, start:end] = part
-            start = end
-        return obs
+        return np.concatenate(parts, axis=1, dtype=np.float32)
 
     def _infos(self, weighted: np.ndarray, raw: np.ndarray) -> list[dict]:
         b, d, e = TERM_NAMES
@@ -281,13 +296,10 @@ class TaskSim:
         self.terminal = np.zeros(n, dtype=bool)  # ...in a true terminal state (not time-out)
         self.surface_sum = np.zeros(n)
         self.inside_steps = np.zeros(n)
-        self.path_length = np.zeros(n)
-        self.jerk_sq_sum = np.zeros(n)
-        self.hold_jerk_sq_sum = np.zeros(n)  # jerk while the end effector is inside the target
-        self.hold_steps = np.zeros(n)
-        self.prev_tip = np.zeros((n, 3))
-        self.prev_vel = np.zeros((n, 3))
-        self.prev_acc = np.zeros((n, 3))
+        self.all_ids = np.arange(n)
+        # end-effector positions at steps 0..t of the episode, and whether it was inside
+        self.tip_history = np.zeros((n, self.episode_steps + 1, 3))
+        self.inside_history = np.zeros((n, self.episode_steps + 1), dtype=bool)
         self.trial_closest = np.full(n, np.inf)  # min surface distance / target radius
         self.trial_reached = np.zeros(n, dtype=bool)
         self.trials: list[list[dict]] = [[] for _ in range(n)]
@@ -296,11 +308,7 @@ class TaskSim:
         self.t[i] = self.trial_t[i] = self.trial_index[i] = 0
         self.finished[i] = self.terminal[i] = False
         self.surface_sum[i] = self.inside_steps[i] = 0.0
-        self.path_length[i] = self.jerk_sq_sum[i] = 0.0
-        self.hold_jerk_sq_sum[i] = self.hold_steps[i] = 0.0
-        self.prev_tip[i] = tip
-        self.prev_vel[i] = 0.0
-        self.prev_acc[i] = 0.0
+        self.tip_history[i, 0] = tip
         self.trial_closest[i] = np.inf
         self.trial_reached[i] = False
         self.trials[i] = []
@@ -308,20 +316,10 @@ class TaskSim:
     def _track_metrics(self, tip: np.ndarray, out: StepOutcome) -> None:
         self.surface_sum += out.surface_distance
         self.inside_steps += out.inside
-        vel = (tip - self.prev_tip) / self.dt
-        acc = (vel - self.prev_vel) / self.dt
-        jerk = (acc - self.prev_acc) / self.dt
-        # jerk needs three position differences: skip the first two steps of an episode
-        valid = self.t >= 3
-        jerk_sq = np.where(valid, np.sum(jerk * jerk, axis=1), 0.0)
-        self.jerk_sq_sum += jerk_sq
-        holding = valid & out.inside
-        self.hold_jerk_sq_sum += np.where(holding, jerk_sq, 0.0)
-        self.hold_steps += holding
-        self.path_length += row_norm(tip - self.prev_tip)
-        self.prev_tip[:] = tip
-        self.prev_vel[:] = vel
-        self.prev_acc[:] = acc
+        # the path is kept for the episode's movement diagnostics (computed once, at its end)
+        t = np.minimum(self.t, self.episode_steps)
+        self.tip_history[self.all_ids, t] = tip
+        self.inside_history[self.all_ids, t] = out.inside
 
     def note_approach(self, surface_over_radius: np.ndarray, inside: np.ndarray) -> None:
         """Track the closest approach of the current trial (relative to the target's size)."""
@@ -368,16 +366,10 @@ class TaskSim:
 
     def episode_diagnostics(self, i: int) -> dict[str, Any]:
         """What a person watching the episode would notice, as numbers for the tuner."""
-        steps = max(int(self.t[i]), 1)
-        seconds = steps * self.dt
-        jerk_steps = max(steps - 2, 1)
-        diagnostics: dict[str, Any] = {
-            # RMS fingertip jerk (m/s^3) over the episode, and while inside the target: a
-            # policy that trembles where it should hold still shows the second one high
-            "jerk": float(np.sqrt(self.jerk_sq_sum[i] / jerk_steps)),
-            "tremor": float(np.sqrt(self.hold_jerk_sq_sum[i] / max(self.hold_steps[i], 1.0))),
-            "movement": float(self.path_length[i] / seconds),  # m/s of end-effector path
-        }
+        steps = min(int(self.t[i]), self.episode_steps)
+        diagnostics: dict[str, Any] = path_diagnostics(
+            self.tip_history[i, : steps + 1], self.inside_history[i, : steps + 1], self.dt
+        )
         trials = self.trials[i]
         if trials:
             closest = [min(t["closest_approach"], 10.0) for t in trials]

@@ -131,7 +131,7 @@ class ChoiceReactionSim(TaskSim):
         self.note_approach(d / BUTTON_HALF[1], touched)
         timeout = self.trial_t >= self.trial_steps_max
         ended = success | timeout
-        for i in np.flatnonzero(ended) if ended.any() else ():
+        for i in ended.nonzero()[0]:
             wrong_n, side_n, touch_n, peak = self.counts[i]
             self.end_trial(
                 i,

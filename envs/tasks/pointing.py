@@ -62,11 +62,11 @@ class PointingSim(TaskSim):
         surface = np.maximum(d - self.radius, 0.0)
         inside = d < self.radius
         self.note_approach(surface / self.radius, inside)
-        self.dwell = np.where(inside, self.dwell + 1, 0)
+        self.dwell = (self.dwell + 1) * inside  # consecutive steps inside
         success = self.dwell >= self.dwell_steps
         timeout = self.trial_t >= self.trial_steps_max
         ended = success | timeout
-        for i in np.flatnonzero(ended) if ended.any() else ():
+        for i in ended.nonzero()[0]:
             self.end_trial(i, bool(success[i]), radius=float(self.radius[i]))
         return StepOutcome(success.astype(float), surface, surface, inside)
 

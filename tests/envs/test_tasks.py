@@ -6,6 +6,7 @@ import pytest
 import envs
 from envs.errors import EnvConfigError
 from envs.rewards import DISTANCE_KINDS, EFFORT_MODELS, RewardConfig
+from envs.tasks.base import path_diagnostics
 
 TASKS = ["pointing", "tracking", "choice_reaction", "typing", "remote_control"]
 TRIAL_TASKS = ["pointing", "tracking", "choice_reaction"]  # 10 trials of 4 s (tracking: none)
@@ -73,6 +74,31 @@ def test_episode_end_reports_metrics_and_diagnostics(task):
         assert len(info["episode_diagnostics"]["trials"]) == 10
     assert info["episode_diagnostics"]["movement"] > 0.0
     assert len(infos) == env.sim.episode_steps or task != "tracking"
+
+
+def test_path_diagnostics_on_hand_made_paths():
+    dt = 0.05
+    t = np.arange(21) * dt
+    # x = t^3: the jerk is 6 m/s^3 everywhere; the path is 1 m long, in 1 s
+    cubic = np.stack([t**3, 0 * t, 0 * t], axis=1)
+    inside = np.zeros(21, dtype=bool)
+    inside[10:] = True
+    d = path_diagnostics(cubic, inside, dt)
+    assert d["jerk"] == pytest.approx(6.0)
+    assert d["tremor"] == pytest.approx(6.0)
+    assert d["movement"] == pytest.approx(1.0)
+    # a straight line at constant speed has no jerk; tremor counts only the steps inside
+    line = np.stack([t, t, 0 * t], axis=1)
+    d = path_diagnostics(line, inside, dt)
+    assert d["jerk"] == pytest.approx(0.0, abs=1e-9)
+    assert d["movement"] == pytest.approx(np.sqrt(2))
+    shake = line.copy()
+    shake[15, 2] += 0.001  # one bump while inside
+    assert path_diagnostics(shake, inside, dt)["tremor"] > 0.0
+    assert path_diagnostics(shake, np.zeros(21, dtype=bool), dt)["tremor"] == 0.0
+    # a frozen arm: no movement at all
+    still = np.zeros((21, 3))
+    assert path_diagnostics(still, inside, dt) == {"jerk": 0.0, "tremor": 0.0, "movement": 0.0}
 
 
 def test_pointing_dwell_success_gives_bonus_once_and_next_target():
