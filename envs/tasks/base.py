@@ -126,6 +126,7 @@ class TaskSim:
         dofs = [j.dofadr[0] for j in joints]
         self.arm_qpos = _as_slice([j.qposadr[0] for j in joints])
         self.arm_dofs = _as_slice(dofs)
+        self.start_pose_qpos = [self.arm_qpos]  # every arm starts in the model's start pose
         # the observed arm (a two-hand task switches these to the active arm)
         self.act_cols: slice | np.ndarray = slice(None)
         self.shoulder = self.arm.shoulder
@@ -182,7 +183,8 @@ class TaskSim:
         self.batch.reset(ids, stage=mujoco.mjtStage.mjSTAGE_NONE)
         if self.arm.start_qpos is not None:
             for i in ids:
-                self.qpos[i, self.arm_qpos] = self.arm.start_qpos
+                for arm_qpos in self.start_pose_qpos:
+                    self.qpos[i, arm_qpos] = self.arm.start_qpos
         self.batch.forward(ids)
         self.effort.reset(ids, self.qacc, self.tau)
         tip = self.site_xpos[:, self.ee]

@@ -18,7 +18,7 @@ import mujoco
 import numpy as np
 
 from envs.errors import EnvConfigError
-from envs.models import mirror_arm
+from envs.models.mirror import mirror_arm
 from envs.phrases import EVAL_PHRASES, levenshtein
 from envs.tasks.base import FINGERTIP_BIT, HCIEnv, Marker, StepOutcome, TaskSim, row_norm
 
@@ -177,6 +177,7 @@ class TypingSim(TaskSim):
                 "frame_sign": np.array([1.0, -1.0, 1.0]),  # mirrored: y flips
             }
             self.hand_info.append(left)
+            self.start_pose_qpos.append(left["arm_qpos"])
             self.key_hand = np.where(right_keys, 0, 1)
             # one hand's observation and action: the one-hand policy drives either hand
             self.obs_dim -= nact

@@ -89,9 +89,12 @@ def test_phrase_set_is_large_short_typeable_and_fixed():
     assert make_phrases() == PHRASES  # the same set on every machine
 
 
-def test_the_mirrored_hand_moves_as_the_mirror_image_of_the_right_hand():
-    one = envs.make("typing", phrase=True)
-    two = envs.make("typing", hands=2, phrase=True)
+@pytest.mark.parametrize("model", ["arm", "mobl26"])
+def test_the_mirrored_hand_moves_as_the_mirror_image_of_the_right_hand(model, request):
+    if model == "mobl26":  # a rotated trunk, muscles anchored on it, coupled shoulder girdle
+        request.getfixturevalue("mobl26_available")
+    one = envs.make("typing", model=model, phrase=True)
+    two = envs.make("typing", model=model, hands=2, phrase=True)
     left = {KEYS[k] for k in np.flatnonzero(two.sim.key_hand == 1)}
     assert 0 < len(left) < len(KEYS) and "q" in left and "p" not in left
     one.sim.next_phrase = "p"  # the right hand
@@ -99,16 +102,24 @@ def test_the_mirrored_hand_moves_as_the_mirror_image_of_the_right_hand():
     one.reset(seed=0)
     two.reset(seed=0)
     assert two.sim.active[0] == 1
-    u = np.random.default_rng(0).uniform(0, 0.6, (30, 10))
+    assert two.action_space.shape == one.action_space.shape  # one hand's muscles
+    u = np.random.default_rng(0).uniform(0, 0.6, (30, one.action_space.shape[0]))
     for a in u:
         obs_one = one.step(a)[0]
         obs_two = two.step(a)[0]
     mid = one.sim.arm.midline_y
     tip_right = one.sim.site_xpos[0, one.sim.ee]
-    tip_left = two.sim.site_xpos[0, two.sim.model.site("left_fingertip").id]
-    np.testing.assert_allclose(tip_left, tip_right * [1, -1, 1] + [0, 2 * mid, 0], atol=1e-6)
+    left_tip = two.sim.model.site("left_" + one.sim.arm.end_effector).id
+    tip_left = two.sim.site_xpos[0, left_tip]
+    np.testing.assert_allclose(tip_left, tip_right * [1, -1, 1] + [0, 2 * mid, 0], atol=1e-5)
     # proprioception is the same in both; only the task part (target) differs
-    np.testing.assert_allclose(obs_two[:-6], obs_one[:-6], atol=1e-5)
+    np.testing.assert_allclose(obs_two[:-6], obs_one[:-6], atol=1e-4)
+    # the muscles pull along mirrored paths: every left tendon as long as its right original
+    m_one, m_two = one.sim.model, two.sim.model
+    right, left = one.sim.batch.bind("ten_length")[0], two.sim.batch.bind("ten_length")[0]
+    for i in range(m_one.ntendon):
+        name = m_one.tendon(i).name
+        assert abs(right[i] - left[m_two.tendon("left_" + name).id]) < 1e-5, name
 
 
 def test_two_hands_type_a_phrase_key_by_key():
@@ -151,12 +162,6 @@ def test_chained_practice_moves_on_after_a_press_and_stops_at_a_mistake():
     m = info["episode_metrics"]
     assert m["success_rate"] == pytest.approx(1 / 3)
     assert m["cer"] == pytest.approx(2 / 3)  # one substitution, one key never asked for
-
-
-def test_a_model_that_cannot_be_mirrored_is_refused_clearly(mobl26_available):
-    with pytest.raises(EnvConfigError, match="rotated body"):
-        envs.make("typing", model="mobl26", hands=2)
-    assert envs.make("typing", model="mobl26").action_space.shape == (26,)  # one hand types
 
 
 def test_practice_can_shift_the_keyboard_and_observes_where_the_keys_are():
