@@ -50,8 +50,8 @@ def path_diagnostics(tips: np.ndarray, inside: np.ndarray, dt: float) -> dict[st
     movement: path length per second (m/s; near 0 for a frozen arm).
     """
     steps = max(len(tips) - 1, 1)
-    step_lengths = row_norm(np.diff(tips, axis=0)) if len(tips) > 1 else np.zeros(0)
-    jerk = np.diff(tips, n=3, axis=0) / dt**3 if len(tips) > 3 else np.zeros((0, 3))
+    step_lengths = row_norm(np.diff(tips, axis=0))
+    jerk = np.diff(tips, n=3, axis=0) / dt**3  # empty for paths of fewer than 4 points
     jerk_sq = np.sum(jerk * jerk, axis=1)
     holding = inside[3:]
     return {

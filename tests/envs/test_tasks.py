@@ -99,6 +99,7 @@ def test_path_diagnostics_on_hand_made_paths():
     # a frozen arm: no movement at all
     still = np.zeros((21, 3))
     assert path_diagnostics(still, inside, dt) == {"jerk": 0.0, "tremor": 0.0, "movement": 0.0}
+    assert path_diagnostics(cubic[:2], inside[:2], dt)["jerk"] == 0.0  # too short for a jerk
 
 
 def test_pointing_dwell_success_gives_bonus_once_and_next_target():
