@@ -52,6 +52,7 @@ class TypingSim(TaskSim):
         key_stiffness: float = 600.0,
         keys_per_episode: int = 1,
         keyboard_jitter: float = 0.0,
+        stop_at_mistake: bool = True,
         **kwargs: Any,
     ) -> None:
         if hands not in (1, 2):
@@ -69,6 +70,7 @@ class TypingSim(TaskSim):
         if keys_per_episode < 1:
             raise EnvConfigError(f"typing: keys_per_episode {keys_per_episode!r} must be >= 1")
         self.hands, self.phrase_mode = hands, phrase
+        self.stop_at_mistake = stop_at_mistake
         if keys_per_episode > 1 and not phrase:  # chained keys: move on from the last press
             self.n_trials = keys_per_episode
             self.episode_seconds = keys_per_episode * self.trial_seconds
@@ -299,7 +301,7 @@ class TypingSim(TaskSim):
                 )
                 if self.phrase_mode and self.trial_index[i] >= len(self.phrases[i]):
                     self.finished[i] = True
-                if not self.phrase_mode and not success[i]:
+                if not self.phrase_mode and not success[i] and self.stop_at_mistake:
                     self.finished[i] = True  # practice: a mistake or a time-out ends it
                 # a press ends the episode in a true terminal state; a time-out truncates it
                 self.terminal[i] = self.finished[i] and not timeout[i]

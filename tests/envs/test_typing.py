@@ -164,6 +164,23 @@ def test_chained_practice_moves_on_after_a_press_and_stops_at_a_mistake():
     assert m["cer"] == pytest.approx(2 / 3)  # one substitution, one key never asked for
 
 
+def test_chained_practice_can_go_on_after_a_mistake_as_phrase_typing_does():
+    env = envs.make("typing", keys_per_episode=3, stop_at_mistake=False)
+    env.reset(seed=0)
+    sim = env.sim
+    target = KEYS[sim.target[0]]
+    wrong = next(KEYS[k] for k in sim.own_keys if KEYS[k] != target)
+    steps = push(env, wrong, 6.0)
+    assert not any(term or trunc for _, _, term, trunc, _ in steps)
+    assert sim.trial_index[0] == 1  # on to the next key
+    assert all(info["reward_terms"]["bonus"] == 0.0 for *_, info in steps)
+    steps = push(env, KEYS[sim.target[0]], 6.0)
+    assert not any(term or trunc for _, _, term, trunc, _ in steps)
+    assert sim.trial_index[0] == 2
+    bonus = [info["reward_terms"]["bonus"] for *_, info in steps]
+    assert bonus.count(sim.reward_config.bonus_weight) == 1  # the correct press, once
+
+
 def test_practice_can_shift_the_keyboard_and_observes_where_the_keys_are():
     env = envs.make("typing", keyboard_jitter=0.03)
     sim = env.sim
