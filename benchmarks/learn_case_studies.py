@@ -5,9 +5,9 @@
 
 Typing: PPO (16 batched envs, the sweeper's defaults) trains the right hand on its half of the
 keyboard with the paper's reward (exponential distance w=1 + bonus w=30), practising 5 keys in
-a row per episode (a mistake or time-out ends it) on a keyboard shifted by up to 3 cm; every
-`--eval-every` steps both hands (the left one mirrored, driven by the same policy)
-type the 50 fixed evaluation phrases key by key, and the character error rate is measured.
+a row per episode (going on after a mistake or time-out) on a keyboard shifted by up to 3 cm;
+every `--eval-every` steps both hands (the left one mirrored, driven by the same policy) type
+the 50 fixed evaluation phrases key by key, and the character error rate is measured.
 `steps` / `wall_s`: the first evaluation with CER <= 10% (training wall time without the
 evaluations), or the budget; `cer`: that evaluation's CER. With --json one line
 {"typing": {"cer", "steps", "wall_s", ...}, "remote_control": {"success_rate", "steps",
@@ -54,6 +54,10 @@ REMOTE_REWARDS = {
 CER_TARGET = 0.10
 KEYS_PER_EPISODE = 5  # practice moving on from a pressed key, as typing a phrase needs
 KEYBOARD_JITTER = 0.03  # practice on shifted keyboards: the mirrored hand's keys sit elsewhere
+# practice goes on after a mistake or time-out, as typing a phrase does: when a mistake ended the
+# episode, the states after a failure were never practised, and in phrases one miss led to the
+# next (time-outs fell from 498 to 38 of 1,625 keys typed at 1.8M steps)
+STOP_AT_MISTAKE = False
 
 
 def typing_cer(model, phrases: list[str], hands: int = 2) -> tuple[float, list[str]]:
@@ -77,7 +81,11 @@ def learn_typing(reward: dict, budget: int, eval_every: int, seed: int = 0) -> d
 
     torch.set_num_threads(1)
     config = RewardConfig(distance_kind="exponential", **reward)
-    practice = {"keys_per_episode": KEYS_PER_EPISODE, "keyboard_jitter": KEYBOARD_JITTER}
+    practice = {
+        "keys_per_episode": KEYS_PER_EPISODE,
+        "keyboard_jitter": KEYBOARD_JITTER,
+        "stop_at_mistake": STOP_AT_MISTAKE,
+    }
     venv = BatchedVecEnv("typing", 16, reward=config, seed=seed * 1000, **practice)
     model = PPO("MlpPolicy", venv, seed=seed, verbose=0, **PPO_DEFAULTS)
     train_s, curve = 0.0, []
