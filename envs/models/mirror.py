@@ -104,18 +104,19 @@ def _twin_trunk_anchors(
     """Give every tendon anchor outside the moving arm (a site or wrapping geom on the fixed
     trunk) a mirrored twin in `spec`, and point the copied tendons at the twins: the copy's
     anchor is renamed to the twin's name, which attaching leaves as it is."""
-    twins: dict[str, str] = {}
+    twins: set[tuple[str, str]] = set()  # (kind, name) of the twins made
     for tendon in copy.tendons:
         for wrap in tendon.path:
             for element in (wrap.target, wrap.sidesite):
                 if element is None or element.parent.name in moving:
                     continue
                 kind = GEOM if isinstance(element, mujoco.MjsGeom) else SITE
-                key = f"{kind}:{element.name}"
-                if key not in twins:
-                    twins[key] = prefix + element.name
-                    _add_twin(spec, kind, element, frames, twins[key])
-                    element.name = twins[key]
+                if (kind, element.name) in twins:  # an anchor shared by several tendons
+                    continue
+                twin = prefix + element.name
+                _add_twin(spec, kind, element, frames, twin)
+                element.name = twin
+                twins.add((kind, twin))
 
 
 def _add_twin(

@@ -4,10 +4,11 @@ The keyboard has a QWERTY layout (three staggered letter rows and a space bar) o
 bodies on sprung slide joints; a key registers when it is pushed past its activation depth,
 by whatever touches it. Training (`hands=1`): one right hand, one target key per episode, the
 episode ends on the correct press or after 3 s (`keys_per_episode` chains keys, and with
-`stop_at_mistake=False` a wrong press or time-out moves on to the next key). Typing (`phrase=True`): a phrase is typed key by
-key without resetting the arm, every press (correct or not) is typed, and the episode's `cer`
-is the character error rate. With `hands=2` a mirrored left arm joins and each key is typed by
-the nearer hand, driven by the same one-hand policy through mirrored observations.
+`stop_at_mistake=False` a wrong press or time-out moves on to the next key). Typing
+(`phrase=True`): a phrase is typed key by key without resetting the arm, every press (correct
+or not) is typed, and the episode's `cer` is the character error rate. With `hands=2` a
+mirrored left arm joins and each key is typed by the nearer hand, driven by the same one-hand
+policy through mirrored observations.
 """
 
 from __future__ import annotations
