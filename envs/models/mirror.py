@@ -16,19 +16,19 @@ import mujoco
 import numpy as np
 
 from envs.errors import EnvConfigError
+from envs.models import moving_root
 
 SITE, GEOM = "site", "geom"
 
 
-def moving_root(spec: mujoco.MjSpec, site_name: str) -> str:
-    """The outermost body with a joint above a site: its subtree is the moving arm."""
-    body = spec.site(site_name).parent
-    root = body
-    while body is not None and body.name != "world":
-        if body.joints:
-            root = body
-        body = body.parent
-    return root.name
+def _flip_y(v: Any) -> list[float]:
+    """A vector in a frame reflected in its x-z plane."""
+    return [v[0], -v[1], v[2]]
+
+
+def reflect_point(point: np.ndarray, midline_y: float) -> np.ndarray:
+    """A world point reflected across the plane y = midline_y."""
+    return point * [1.0, -1.0, 1.0] + [0.0, 2 * midline_y, 0.0]
 
 
 def mirror_quat(q: Any) -> list[float]:
@@ -53,7 +53,7 @@ class FixedFrames:
         world_quat = np.zeros(4)
         quat = np.asarray(quat, dtype=float)
         mujoco.mju_mulQuat(world_quat, b.xquat, quat / np.linalg.norm(quat))
-        mirrored_pos = world_pos * [1.0, -1.0, 1.0] + [0.0, 2 * self.midline_y, 0.0]
+        mirrored_pos = reflect_point(world_pos, self.midline_y)
         inverse, local_quat = np.zeros(4), np.zeros(4)
         mujoco.mju_negQuat(inverse, b.xquat)
         mujoco.mju_mulQuat(local_quat, inverse, np.asarray(mirror_quat(world_quat)))
@@ -64,28 +64,28 @@ def _mirror_subtree(body: mujoco.MjsBody, is_root: bool) -> None:
     """Reflect a body's contents across its frame's x-z plane, recursively; the children's
     frames are reflected too, the root's own pose is set by the caller."""
     if not is_root:
-        body.pos = [body.pos[0], -body.pos[1], body.pos[2]]
+        body.pos = _flip_y(body.pos)
         body.quat = mirror_quat(body.quat)
-    body.ipos = [body.ipos[0], -body.ipos[1], body.ipos[2]]
+    body.ipos = _flip_y(body.ipos)
     body.iquat = mirror_quat(body.iquat)
     if not np.isnan(body.fullinertia[0]):  # (ixx, iyy, izz, ixy, ixz, iyz): y products flip
         f = body.fullinertia
         body.fullinertia = [f[0], f[1], f[2], -f[3], f[4], -f[5]]
     for j in body.joints:
         a = j.axis
-        j.pos = [j.pos[0], -j.pos[1], j.pos[2]]
+        j.pos = _flip_y(j.pos)
         if j.type == mujoco.mjtJoint.mjJNT_SLIDE:
-            j.axis = [a[0], -a[1], a[2]]
+            j.axis = _flip_y(a)
         else:  # a rotation axis is a pseudo-vector: it flips the other way
             j.axis = [-a[0], a[1], -a[2]]
     for g in body.geoms:
-        g.pos = [g.pos[0], -g.pos[1], g.pos[2]]
+        g.pos = _flip_y(g.pos)
         g.quat = mirror_quat(g.quat)
         if not np.isnan(g.fromto[0]):
             f = g.fromto
             g.fromto = [f[0], -f[1], f[2], f[3], -f[4], f[5]]
     for site in body.sites:
-        site.pos = [site.pos[0], -site.pos[1], site.pos[2]]
+        site.pos = _flip_y(site.pos)
         site.quat = mirror_quat(site.quat)
     for child in body.bodies:
         _mirror_subtree(child, False)
@@ -159,7 +159,7 @@ def mirror_arm(spec: mujoco.MjSpec, arm: Any, prefix: str = "left_") -> dict[str
     root.pos, root.quat = [0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0]
     joints = [j.name for j in spec.joints]
     parent.add_frame(pos=pos, quat=quat).attach_body(root, prefix, "")
-    shoulder = arm.shoulder * [1.0, -1.0, 1.0] + [0.0, 2 * arm.midline_y, 0.0]
+    shoulder = reflect_point(arm.shoulder, arm.midline_y)
     return {
         "end_effector": prefix + arm.end_effector,
         "joints": [prefix + j for j in joints if spec.joint(prefix + j) is not None],

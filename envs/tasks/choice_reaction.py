@@ -7,7 +7,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from envs.models.mirror import moving_root
+from envs.models import moving_root
 from envs.tasks.base import HCIEnv, Marker, StepOutcome, TaskSim, row_norm
 
 COLOURS = ("red", "green", "blue", "yellow")
