@@ -236,6 +236,16 @@ def decide(
             f"instability ({', '.join(shaky)}): raise the effort weight to {raised:g}",
             effort_weight=raised,
         )
+    before = bonus_raise_that_hurt(history, metric, p)
+    if one_shot and before is not None:
+        lowered = before.reward["bonus_weight"] / p.bonus_step
+        evidence[f"{metric}_before_raise"] = before.metrics.get(metric, 0.0)
+        return propose(
+            "G3a",
+            f"raising the bonus weight made it worse (too large a bonus slows learning): "
+            f"lower it below the better round's {before.reward['bonus_weight']:g} to {lowered:g}",
+            bonus_weight=lowered,
+        )
     if one_shot and d.get("reached_rate", 0.0) >= p.reached_rate:
         raised = reward["bonus_weight"] * p.bonus_step
         return propose(
@@ -252,6 +262,18 @@ def decide(
             bonus_weight=lowered,
         )
     return balance("approaches without reaching", 1)
+
+
+def bonus_raise_that_hurt(history: list[Round], metric: str, p: GuidelineParams) -> Round | None:
+    """The round before the last when the last only raised the bonus weight and did worse (by
+    more than the plateau tolerance); None otherwise."""
+    if len(history) < 2:
+        return None
+    before, last = history[-2], history[-1]
+    raised = last.reward["bonus_weight"] > before.reward["bonus_weight"]
+    only_bonus = {**before.reward, "bonus_weight": last.reward["bonus_weight"]} == last.reward
+    drop = before.metrics.get(metric, 0.0) - last.metrics.get(metric, 0.0)
+    return before if raised and only_bonus and drop > p.plateau_tolerance else None
 
 
 def best_round(history: list[Round], metric: str, p: GuidelineParams) -> dict[str, Any]:

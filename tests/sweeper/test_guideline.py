@@ -70,6 +70,19 @@ def test_g3a_lowers_bonus_after_slow_convergence():
     assert next_([round_(reward(bonus_weight=32.0), 1.0, curve=fast)]).guideline == "stop"
 
 
+def test_g3a_backs_off_when_raising_the_bonus_made_it_worse():
+    first = round_(reward(), 0.84, reached_rate=0.9)
+    worse = round_(reward(bonus_weight=32.0), 0.6, reached_rate=0.9)
+    d = next_([first, worse])
+    assert d.guideline == "G3a" and d.reward["bonus_weight"] == 8.0 / P.bonus_step
+    assert d.evidence["success_rate_before_raise"] == 0.84
+    # a raise that helped (or held) keeps raising; a change besides the bonus is no evidence
+    better = round_(reward(bonus_weight=32.0), 0.87, reached_rate=0.9)
+    assert next_([first, better]).reward["bonus_weight"] == 32.0 * P.bonus_step
+    other = round_(reward(bonus_weight=32.0, distance_weight=2.0), 0.6, reached_rate=0.9)
+    assert next_([first, other]).reward["bonus_weight"] == 32.0 * P.bonus_step
+
+
 def test_g3b_keeps_per_step_bonus_low():
     r = Round(
         reward=start_config("tracking", P),
