@@ -1,7 +1,7 @@
 """The paper's case studies on the compact arm: keyboard typing and remote control.
 
     python benchmarks/learn_case_studies.py [--json] [--tasks typing,remote_control]
-        [--rewards distance+bonus,distance,bonus,...]
+        [--rewards distance+bonus,distance,bonus,...] [--seed 0]
 
 Typing: PPO (16 batched envs, the sweeper's defaults) trains the right hand on its half of the
 keyboard with the paper's reward (exponential distance w=1 + bonus w=30), practising 5 keys in
@@ -157,6 +157,7 @@ def main() -> None:
     ap.add_argument("--budget", type=int, default=2_000_000)
     ap.add_argument("--eval-every", type=int, default=250_000)
     ap.add_argument("--remote-budget", type=int, default=5_000_000)
+    ap.add_argument("--seed", type=int, default=0, help="training seed (PPO and envs)")
     args = ap.parse_args()
     out: dict = {}
     tables = {"typing": TYPING_REWARDS, "remote_control": REMOTE_REWARDS}
@@ -172,11 +173,11 @@ def main() -> None:
         for name in args.rewards.split(","):
             key = task if name == "distance+bonus" else f"{task}_{name}"
             if task == "typing":
-                out[key] = learn_typing(rewards[name], args.budget, args.eval_every)
+                out[key] = learn_typing(rewards[name], args.budget, args.eval_every, args.seed)
             else:
                 reward, kwargs = rewards[name]
                 budget = args.remote_budget
-                out[key] = learn_remote_control(reward, kwargs, budget, args.eval_every)
+                out[key] = learn_remote_control(reward, kwargs, budget, args.eval_every, args.seed)
     if args.json:
         print(json.dumps(out))
     else:

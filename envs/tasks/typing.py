@@ -30,6 +30,10 @@ SPACE_CENTRE, SPACE_WIDTH = 4.75, 5.0  # in pitches from the left edge of the to
 KEYS = "".join(ROWS) + " "
 SPACE_INDEX = len(KEYS) - 1
 KEY_HEIGHT = 0.006  # half height of a key cap (m)
+# the keyboard's centre in front of (x) and below (z) the shoulder (m); on the compact arm the
+# keys nearest the body at the midline (b, typed by the right hand, and the left hand's v) lie
+# 3-5 cm out of reach here; (0.45, -0.36) brings every key within reach of the hand typing it
+KEYBOARD_OFFSET = (0.40, -0.32)
 
 
 class TypingSim(TaskSim):
@@ -49,12 +53,13 @@ class TypingSim(TaskSim):
         hands: int = 1,
         phrase: bool = False,
         key_pitch: float = 0.045,
-        activation_depth: float = 0.004,
+        activation_depth: float = 0.006,
         key_travel: float = 0.008,
         key_stiffness: float = 600.0,
         keys_per_episode: int = 1,
         keyboard_jitter: float = 0.0,
         stop_at_mistake: bool = True,
+        keyboard_offset: tuple[float, float] = KEYBOARD_OFFSET,
         **kwargs: Any,
     ) -> None:
         if hands not in (1, 2):
@@ -69,6 +74,12 @@ class TypingSim(TaskSim):
         if keyboard_jitter < 0:
             raise EnvConfigError(f"typing: keyboard_jitter {keyboard_jitter!r} must be >= 0")
         self.jitter = keyboard_jitter
+        if np.shape(keyboard_offset) != (2,) or not keyboard_offset[0] > 0:
+            raise EnvConfigError(
+                f"typing: keyboard_offset {keyboard_offset!r} must be [forward, up] in m from "
+                "the shoulder, forward > 0 (default [0.40, -0.32])"
+            )
+        self.offset = tuple(float(v) for v in keyboard_offset)
         if keys_per_episode < 1:
             raise EnvConfigError(f"typing: keys_per_episode {keys_per_episode!r} must be >= 1")
         self.hands, self.phrase_mode = hands, phrase
@@ -104,8 +115,8 @@ class TypingSim(TaskSim):
         if self.hands == 2:
             self.left = mirror_arm(spec, arm, prefix="left_")
         p = self.pitch
-        cx = arm.shoulder[0] + 0.4
-        cz = arm.shoulder[2] - 0.32
+        cx = arm.shoulder[0] + self.offset[0]
+        cz = arm.shoulder[2] + self.offset[1]
         self.key_pos = {}
         for r, row in enumerate((*ROWS, " ")):
             x = cx + (1.5 - r) * p

@@ -1,5 +1,6 @@
 """Keyboard typing: real key presses, the phrase set, CER, and the mirrored second hand."""
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -29,7 +30,7 @@ def push(env, key, force, steps=10):
 def test_a_key_registers_only_past_its_activation_depth():
     env = envs.make("typing")
     env.reset(seed=0)
-    push(env, "u", 1.5)  # 1.5 N: about 2.5 of 8 mm, short of the 4 mm activation depth
+    push(env, "u", 1.5)  # 1.5 N: about 2.5 of 8 mm, short of the 6 mm activation depth
     assert env.sim.typed[0] == []
     push(env, "u", 6.0)
     assert env.sim.typed[0] == ["u"]
@@ -194,3 +195,50 @@ def test_practice_can_shift_the_keyboard_and_observes_where_the_keys_are():
     shift = tops[1] - tops[0]
     assert 0 < np.abs(shift[0, :2]).max() <= 0.06 and np.allclose(shift, shift[0])  # rigidly
     assert np.allclose(shift[:, 2], 0.0)
+
+
+def _reach_error(model, data, qpos_adr, dof_adr, limits, site, goal):
+    """Closest the site gets to `goal` (m) by damped least squares within the joint limits."""
+    best = np.inf
+    for start in (0.5, 0.2, 0.8):  # a few starting postures across the joint ranges
+        data.qpos[qpos_adr] = limits[:, 0] + start * (limits[:, 1] - limits[:, 0])
+        jac = np.zeros((3, model.nv))
+        for _ in range(200):
+            mujoco.mj_kinematics(model, data)
+            mujoco.mj_comPos(model, data)
+            error = goal - data.site_xpos[site]
+            mujoco.mj_jacSite(model, data, jac, None, site)
+            j = jac[:, dof_adr]
+            step = j.T @ np.linalg.solve(j @ j.T + 1e-4 * np.eye(3), error)
+            data.qpos[qpos_adr] = np.clip(data.qpos[qpos_adr] + step, limits[:, 0], limits[:, 1])
+        best = min(best, float(np.linalg.norm(error)))
+    return best
+
+
+def _worst_reach(**kwargs):
+    """Per key, how far the hand that types it stays from pressing it (m), at best."""
+    env = envs.make("typing", hands=2, phrase=True, **kwargs)
+    sim, m = env.sim, env.sim.model
+    data = mujoco.MjData(m)
+    mujoco.mj_forward(m, data)
+    pressed = np.array([0.0, 0.0, 0.012 - sim.activation])  # fingertip sphere centre, pressed
+    worst = {}
+    for k, key in enumerate(KEYS):
+        hand = sim.hand_info[sim.key_hand[k]]
+        qpos_adr, dof_adr = np.arange(m.nq)[hand["arm_qpos"]], np.arange(m.nv)[hand["arm_dofs"]]
+        joints = [j for j in range(m.njnt) if m.jnt_qposadr[j] in qpos_adr]
+        top = sim.space_sites[sim.key_hand[k]] if key == " " else sim.key_top[k]
+        goal = data.site_xpos[top] + pressed
+        limits = m.jnt_range[joints]
+        worst[key] = _reach_error(m, data, qpos_adr, dof_adr, limits, hand["ee"], goal)
+    return worst
+
+
+def test_the_keyboard_can_be_placed_where_each_hand_reaches_every_key_it_types():
+    placed = _worst_reach(keyboard_offset=(0.45, -0.36))
+    assert max(placed.values()) < 0.003, sorted(placed.items(), key=lambda kv: -kv[1])[:4]
+    # at the default placement the keys nearest the body at the midline are out of reach
+    default = _worst_reach()
+    assert default["b"] > 0.03 and default["v"] > 0.02
+    with pytest.raises(EnvConfigError, match="keyboard_offset"):
+        envs.make("typing", keyboard_offset=(-0.1, 0.0))
