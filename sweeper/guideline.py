@@ -67,6 +67,9 @@ class GuidelineParams:
     training budget."""
     plateau_tolerance: float = 0.05
     """The plateau is the first evaluation within this of the final objective."""
+    worse_margin: float = 0.05
+    """G3a back-off: a bonus raise 'made it worse' when the main metric fell by more than this
+    (smaller drops are within the evaluation-to-evaluation noise, as for the plateau)."""
 
 
 @dataclass
@@ -266,14 +269,14 @@ def decide(
 
 def bonus_raise_that_hurt(history: list[Round], metric: str, p: GuidelineParams) -> Round | None:
     """The round before the last when the last only raised the bonus weight and did worse (by
-    more than the plateau tolerance); None otherwise."""
+    more than `worse_margin`); None otherwise."""
     if len(history) < 2:
         return None
     before, last = history[-2], history[-1]
     raised = last.reward["bonus_weight"] > before.reward["bonus_weight"]
     only_bonus = {**before.reward, "bonus_weight": last.reward["bonus_weight"]} == last.reward
     drop = before.metrics.get(metric, 0.0) - last.metrics.get(metric, 0.0)
-    return before if raised and only_bonus and drop > p.plateau_tolerance else None
+    return before if raised and only_bonus and drop > p.worse_margin else None
 
 
 def best_round(history: list[Round], metric: str, p: GuidelineParams) -> dict[str, Any]:
