@@ -77,7 +77,7 @@ class TypingSim(TaskSim):
         if np.shape(keyboard_offset) != (2,) or not keyboard_offset[0] > 0:
             raise EnvConfigError(
                 f"typing: keyboard_offset {keyboard_offset!r} must be [forward, up] in m from "
-                "the shoulder, forward > 0 (default [0.40, -0.32])"
+                f"the shoulder, forward > 0 (default {list(KEYBOARD_OFFSET)})"
             )
         self.offset = tuple(float(v) for v in keyboard_offset)
         if keys_per_episode < 1:

@@ -221,7 +221,8 @@ def _worst_reach(**kwargs):
     sim, m = env.sim, env.sim.model
     data = mujoco.MjData(m)
     mujoco.mj_forward(m, data)
-    pressed = np.array([0.0, 0.0, 0.012 - sim.activation])  # fingertip sphere centre, pressed
+    radius = m.geom("ee_contact").size[0]
+    pressed = np.array([0.0, 0.0, radius - sim.activation])  # fingertip sphere centre, pressed
     worst = {}
     for k, key in enumerate(KEYS):
         hand = sim.hand_info[sim.key_hand[k]]
