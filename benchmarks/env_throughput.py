@@ -4,7 +4,9 @@
 
 physics = raw mj_step per second divided by the frame skip (env-step equivalents, the limit);
 env = the gymnasium env; vec = BatchedVecEnv with 16 envs; ppo = PPO (16 envs x 256 steps,
-batch 256, 10 epochs, [64, 64]) learning, torch on one thread. All measured in one run.
+batch 256, 10 epochs, [64, 64]) learning, torch on one thread. All measured in one run:
+physics, env and vec take turns in ROUNDS short windows each and report their best window, so
+that a burst of load from elsewhere on the machine slows one window, not the comparison.
 """
 
 from __future__ import annotations
@@ -27,14 +29,27 @@ from envs.vector import BatchedVecEnv
 TASK = "pointing"
 
 
+ROUNDS = 5
+
+
 def rate(fn, seconds: float) -> float:
     """Calls of fn per second over about `seconds`."""
-    fn()
     count, start = 0, time.perf_counter()
     while time.perf_counter() - start < seconds:
         fn()
         count += 1
     return count / (time.perf_counter() - start)
+
+
+def best_rates(fns: dict, seconds: float) -> dict[str, float]:
+    """The best rate of each function over ROUNDS windows, the functions taking turns."""
+    for fn in fns.values():
+        fn()  # warm up
+    best = dict.fromkeys(fns, 0.0)
+    for _ in range(ROUNDS):
+        for name, fn in fns.items():
+            best[name] = max(best[name], rate(fn, seconds / ROUNDS))
+    return best
 
 
 def measure(model: str, seconds: float) -> dict:
@@ -44,13 +59,13 @@ def measure(model: str, seconds: float) -> dict:
     m = sim.model
     data = mujoco.MjData(m)
     data.ctrl[:] = 0.1
+    action = np.full(env.action_space.shape, 0.1)
+    vec = BatchedVecEnv(TASK, 16, model=model, seed=0)
+    vec.reset()
+    actions = np.full((16, env.action_space.shape[0]), 0.1)
 
     def physics():
-        for _ in range(100):
-            mujoco.mj_step(m, data)
-
-    physics_rate = rate(physics, seconds) * 100 / sim.frame_skip
-    action = np.full(env.action_space.shape, 0.1)
+        mujoco.mj_step(m, data, nstep=100)
 
     def single():
         for _ in range(20):
@@ -58,16 +73,14 @@ def measure(model: str, seconds: float) -> dict:
             if term or trunc:
                 env.reset()
 
-    env_rate = rate(single, seconds) * 20
-    vec = BatchedVecEnv(TASK, 16, model=model, seed=0)
-    vec.reset()
-    actions = np.full((16, env.action_space.shape[0]), 0.1)
-
     def batched():
         for _ in range(5):
             vec.step(actions)
 
-    vec_rate = rate(batched, seconds) * 5 * 16
+    rates = best_rates({"physics": physics, "env": single, "vec": batched}, seconds)
+    physics_rate = rates["physics"] * 100 / sim.frame_skip
+    env_rate = rates["env"] * 20
+    vec_rate = rates["vec"] * 5 * 16
     from stable_baselines3 import PPO
 
     torch.set_num_threads(1)

@@ -72,6 +72,10 @@ class RewardConfig:
             "effort": float(self.effort_weight),
         }
 
+    def signed_weights(self) -> np.ndarray:
+        """(w_bonus, -w_distance, -w_effort): the weights with eq. 1's signs."""
+        return np.array([self.bonus_weight, -self.distance_weight, -self.effort_weight], float)
+
     def to_dict(self) -> dict:
         return asdict(self)
 
@@ -83,7 +87,7 @@ def distance_term(d: np.ndarray, kind: str) -> np.ndarray:
     if kind == "squared":
         return d * d
     if kind == "exponential":
-        return (1.0 - np.exp(-10.0 * d)) / 10.0
+        return np.expm1(d * -10.0) * -0.1  # (1 - e^-10d) / 10, in three numpy calls
     raise unknown_name("distance_kind", kind, DISTANCE_KINDS)
 
 
@@ -156,15 +160,14 @@ TERM_NAMES = ("bonus", "distance", "effort")
 
 
 def compose(
-    config: RewardConfig, bonus: np.ndarray, distance: np.ndarray, effort: np.ndarray
+    signed_weights: np.ndarray, bonus: np.ndarray, distance: np.ndarray, effort: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Eq. 1 for a batch. Returns (reward (n,), weighted terms (n, 3), raw terms (n, 3)).
+    """Eq. 1 for a batch, with `RewardConfig.signed_weights()`. Returns (reward (n,), weighted
+    terms (n, 3), raw terms (n, 3)).
 
     The weighted terms carry their sign (distance and effort are negative), so
     reward == weighted.sum(axis=1) exactly.
     """
     raw = np.array((bonus, distance, effort), dtype=float).T
-    signed = (config.bonus_weight, -config.distance_weight, -config.effort_weight)
-    weighted = raw * signed
-    reward = weighted[:, 0] + weighted[:, 1] + weighted[:, 2]
-    return reward, weighted, raw
+    weighted = raw * signed_weights
+    return np.add.reduce(weighted, axis=1), weighted, raw

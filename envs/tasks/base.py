@@ -5,7 +5,8 @@ observation, reward composition (eq. 1 of the paper), trial bookkeeping and the 
 and diagnostics. A task subclass adds its objects to the scene and implements `reset_task`,
 `task_observation` and `update` over arrays of all simulations. The single gymnasium env
 (`HCIEnv`) is a `TaskSim` with n = 1 and the batched VecEnv (`envs.vector`) one with n > 1, so
-both run exactly the same code.
+both run the same task code; the single env composes the reward and the info in Python numbers
+(`step_one`), which is faster for one simulation and tested to agree step for step.
 """
 
 from __future__ import annotations
@@ -27,12 +28,14 @@ FINGERTIP_BIT = 4  # contact bit of objects that only the end effector touches (
 QVEL_SCALE = 0.1
 QACC_SCALE = 0.01
 VEL_STAGE = mujoco.mjtStage.mjSTAGE_VEL
+MAX_QVEL = 1e3  # rad/s: a simulation faster than this has diverged
 
 
 def _as_slice(indices: list[int]) -> slice | np.ndarray:
     """A slice when the indices are one contiguous run (cheaper to index with), else an array."""
-    if indices == list(range(indices[0], indices[0] + len(indices))):
-        return slice(indices[0], indices[0] + len(indices))
+    first = int(indices[0])
+    if list(indices) == list(range(first, first + len(indices))):
+        return slice(first, first + len(indices))
     return np.array(indices, dtype=int)
 
 
@@ -71,6 +74,11 @@ class StepOutcome:
     inside: np.ndarray  # bool: end effector inside the target
     # a task's further weighted terms: (name, weight, sign, raw (n,)); term = sign * weight * raw
     extra: tuple[tuple[str, float, float, np.ndarray], ...] = ()
+
+
+# what a control step yields before the reward: (clipped excitations, end-effector positions,
+# the task's outcome, which simulations diverged)
+Advance = tuple[np.ndarray, np.ndarray, StepOutcome, np.ndarray]
 
 
 @dataclass(frozen=True)
@@ -121,6 +129,7 @@ class TaskSim:
         self.frame_skip = max(1, round(1.0 / (m.opt.timestep * CONTROL_HZ)))
         self.dt = m.opt.timestep * self.frame_skip
         self.muscles = muscle_actuators(m)
+        self.muscle_ctrl = _as_slice(self.muscles.tolist())  # the same, cheaper to index with
         self.ee = m.site(self.arm.end_effector).id
         joints = [m.joint(j) for j in arm_joints]
         dofs = [j.dofadr[0] for j in joints]
@@ -129,8 +138,9 @@ class TaskSim:
         self.start_pose_qpos = [self.arm_qpos]  # every arm starts in the model's start pose
         # the observed arm (a two-hand task switches these to the active arm)
         self.act_cols: slice | np.ndarray = slice(None)
-        self.shoulder = self.arm.shoulder
-        self.frame_sign = np.ones(3)  # (1, -1, 1) observes a mirrored arm as the right one
+        self.shoulder = np.asarray(self.arm.shoulder, dtype=float).reshape(1, 3)
+        # None for the arm as built; (1, -1, 1) observes a mirrored arm as the right one
+        self.frame_sign: np.ndarray | None = None
         work = [m.joint(j).dofadr[0] for j in self.arm.work_joints] or dofs
         self.batch = mujoco.batch.Batch(m, n, nthread=nthread, persistent=True)
         b = self.batch
@@ -140,6 +150,7 @@ class TaskSim:
         self.sensordata = b.bind("sensordata") if m.nsensordata else None
         self.effort = Effort(reward.effort_model, n, m.nv, self.dt, np.array(work, dtype=int))
         self.weights = reward.weights()
+        self.signed_weights = reward.signed_weights()
         self.episode_steps = int(round(self.episode_seconds / self.dt))
         self.trial_steps_max = int(round(self.trial_seconds / self.dt))
         self.rngs = [np.random.default_rng(None if seed is None else seed + i) for i in range(n)]
@@ -148,6 +159,10 @@ class TaskSim:
         self.obs_dim = 2 * nq + 2 * nv + m.na + 3 + self.task_obs_dim
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, (self.obs_dim,), np.float32)
         self.action_space = gym.spaces.Box(0.0, 1.0, (nact,), np.float32)
+        # operands of the per-step numpy calls as arrays of the operands' shape: numpy's cost
+        # per call on a few numbers is lowest without Python scalars or broadcasting
+        self.no_excitation, self.full_excitation = np.zeros((n, nact)), np.ones((n, nact))
+        self.qacc_bounds = tuple(np.full((n, nv), v) for v in (QACC_SCALE, -10.0, 10.0))
         self._init_bookkeeping()
 
     # ----------------------------------------------------------------- task hooks
@@ -160,9 +175,10 @@ class TaskSim:
     def new_trial(self, i: int) -> None:
         """Start the next trial of simulation i (trial tasks)."""
 
-    def task_observation(self) -> np.ndarray:
-        """The task's own observation, (n, task_obs_dim)."""
-        return np.zeros((self.n, 0))
+    def task_observation(self) -> tuple[np.ndarray, ...]:
+        """The task's own observation: (n, k) parts, task_obs_dim columns in all, appended to
+        the proprioception (one concatenation for both)."""
+        return ()
 
     def update(self, tip: np.ndarray, sensors: np.ndarray | None) -> StepOutcome:
         """Advance the task after a control step; call `self.end_trial` for finished trials."""
@@ -201,29 +217,16 @@ class TaskSim:
         Returns (reward, terminated, truncated, infos); observations follow from
         `observation()`. Finished simulations are not reset here.
         """
-        u = np.minimum(np.maximum(np.asarray(actions, dtype=float).reshape(self.n, -1), 0.0), 1.0)
-        self.ctrl[:, self.muscles] = u
-        sensors = None
-        if self.substep_sensors:
-            sensors = self.batch.rollout(self.frame_skip, record=("sensordata",))["sensordata"]
-            self.batch.forward(stage=VEL_STAGE)
-        else:
-            self.batch.step(nstep=self.frame_skip, stage=VEL_STAGE)
-        diverged = ~(np.abs(self.qvel).max(axis=1) < 1e3)  # also true for NaN or inf
-        tip = self.site_xpos[:, self.ee].copy()
-        self.t += 1
-        self.trial_t += 1
-        out = self.update(tip, sensors)
+        u, tip, out, diverged = self._advance(actions)
         effort = self.effort.step(u, self.qacc, self.qvel, self.tau)
-        cfg = self.reward_config
-        fdist = distance_term(out.distance, cfg.distance_kind)
-        reward, weighted, raw = compose(cfg, out.bonus, fdist, effort)
+        fdist = distance_term(out.distance, self.reward_config.distance_kind)
+        reward, weighted, raw = compose(self.signed_weights, out.bonus, fdist, effort)
         for _, weight, sign, extra_raw in out.extra:
             reward = reward + sign * weight * extra_raw
         self._track_metrics(tip, out)
         done = self.finished | diverged | (self.t >= self.episode_steps)
         terminated = self.terminal & done
-        truncated = done & ~terminated
+        truncated = done ^ terminated
         infos = self._infos(weighted, raw)
         if out.extra:
             weights = {**self.weights, **{name: w for name, w, _, _ in out.extra}}
@@ -233,29 +236,97 @@ class TaskSim:
                     info["reward_raw"][name] = float(extra_raw[i])
                     info["reward_weights"] = weights
         for i in done.nonzero()[0]:
-            infos[i]["episode_metrics"] = self.episode_metrics(i)
-            infos[i]["episode_diagnostics"] = self.episode_diagnostics(i)
-            if diverged[i]:
-                infos[i]["physics_error"] = (
-                    f"physics diverged in {self.name} at step {self.t[i]} (joint velocity not "
-                    "finite or above 1000 rad/s)"
-                )
+            self._add_episode_end(i, infos[i], bool(diverged[i]))
         return reward, terminated, truncated, infos
+
+    def step_one(self, action: np.ndarray) -> tuple[float, bool, bool, dict]:
+        """`step` of a single simulation (n = 1) with Python numbers: the same task hooks and
+        the same arithmetic, without the per-call cost of numpy on arrays of one row.
+
+        Returns (reward, terminated, truncated, info).
+        """
+        u, tip, out, diverged = self._advance(action)
+        effort = float(self.effort.step(u, self.qacc, self.qvel, self.tau)[0])
+        bonus = float(out.bonus[0])
+        fdist = float(distance_term(out.distance[0], self.reward_config.distance_kind))
+        wb, wd, we = self.signed_weights.tolist()
+        b, d, e = TERM_NAMES
+        terms = {b: bonus * wb, d: fdist * wd, e: effort * we}
+        reward = terms[b] + terms[d] + terms[e]
+        info = {"reward_terms": terms, "reward_raw": {b: bonus, d: fdist, e: effort}}
+        info["reward_weights"] = self.weights
+        if out.extra:
+            info["reward_weights"] = {**self.weights}
+            for name, weight, sign, extra_raw in out.extra:
+                value = float(extra_raw[0])
+                terms[name] = sign * weight * value
+                reward = reward + terms[name]
+                info["reward_raw"][name] = value
+                info["reward_weights"][name] = weight
+        t = int(self.t[0])  # _track_metrics for one simulation
+        self.surface_sum[0] += out.surface_distance[0]
+        self.inside_steps[0] += out.inside[0]
+        self.tip_history[0, min(t, self.episode_steps)] = tip[0]
+        self.inside_history[0, min(t, self.episode_steps)] = out.inside[0]
+        done = bool(self.finished[0]) or bool(diverged[0]) or t >= self.episode_steps
+        terminated = done and bool(self.terminal[0])
+        if done:
+            self._add_episode_end(0, info, bool(diverged[0]))
+        return reward, terminated, done and not terminated, info
+
+    def _advance(self, actions: np.ndarray) -> Advance:
+        """Apply the muscle excitations, step the physics a control period and the task.
+
+        Returns (clipped excitations, end-effector positions, the task's outcome, diverged).
+        """
+        u = np.asarray(actions, dtype=float).reshape(self.n, -1)
+        u = np.minimum(np.maximum(u, self.no_excitation), self.full_excitation)
+        self.ctrl[:, self.muscle_ctrl] = u
+        sensors = None
+        if self.substep_sensors:
+            sensors = self.batch.rollout(self.frame_skip, record=("sensordata",))["sensordata"]
+            self.batch.forward(stage=VEL_STAGE)
+        else:
+            self.batch.step(nstep=self.frame_skip, stage=VEL_STAGE)
+        diverged = self._diverged()
+        tip = self.site_xpos[:, self.ee].copy()
+        # rebinding (not +=): in-place numpy operations cost more on arrays of one row
+        self.t = self.t + 1
+        self.trial_t = self.trial_t + 1
+        return u, tip, self.update(tip, sensors), diverged
+
+    def _add_episode_end(self, i: int, info: dict, diverged: bool) -> None:
+        """Put simulation i's episode metrics and diagnostics into its info."""
+        info["episode_metrics"] = self.episode_metrics(i)
+        info["episode_diagnostics"] = self.episode_diagnostics(i)
+        if diverged:
+            info["physics_error"] = (
+                f"physics diverged in {self.name} at step {self.t[i]} (joint velocity not "
+                "finite or above 1000 rad/s)"
+            )
+
+    def _diverged(self) -> np.ndarray:
+        """Whether each simulation's joint velocities are non-finite or above 1000 rad/s."""
+        qvel = self.qvel.ravel()
+        if qvel @ qvel < MAX_QVEL**2:  # the usual case, one check for all (False for NaN)
+            return self.none_diverged
+        return ~(np.abs(self.qvel).max(axis=1) < MAX_QVEL)
 
     def observation(self) -> np.ndarray:
         """Proprioception of the observed arm (joint angles, velocities, accelerations, muscle
         activations, end effector position relative to the shoulder) followed by the task's
         observation."""
         qpos = self.qpos[:, self.arm_qpos]
-        qacc = self.qacc[:, self.arm_dofs] * QACC_SCALE
+        tip = self.site_xpos[:, self.ee] - self.shoulder
+        qacc_scale, qacc_low, qacc_high = self.qacc_bounds
         parts = (
             np.sin(qpos),
             np.cos(qpos),
             self.qvel[:, self.arm_dofs] * QVEL_SCALE,
-            np.minimum(np.maximum(qacc, -10.0, out=qacc), 10.0, out=qacc),
+            np.minimum(np.maximum(self.qacc[:, self.arm_dofs] * qacc_scale, qacc_low), qacc_high),
             self.act[:, self.act_cols],
-            (self.site_xpos[:, self.ee] - self.shoulder) * self.frame_sign,
-            self.task_observation(),
+            tip if self.frame_sign is None else tip * self.frame_sign,
+            *self.task_observation(),
         )
         return np.concatenate(parts, axis=1, dtype=np.float32)
 
@@ -299,6 +370,7 @@ class TaskSim:
         self.surface_sum = np.zeros(n)
         self.inside_steps = np.zeros(n)
         self.all_ids = np.arange(n)
+        self.none_diverged = np.zeros(n, dtype=bool)
         # end-effector positions at steps 0..t of the episode, and whether it was inside
         self.tip_history = np.zeros((n, self.episode_steps + 1, 3))
         self.inside_history = np.zeros((n, self.episode_steps + 1), dtype=bool)
@@ -325,8 +397,8 @@ class TaskSim:
 
     def note_approach(self, surface_over_radius: np.ndarray, inside: np.ndarray) -> None:
         """Track the closest approach of the current trial (relative to the target's size)."""
-        np.minimum(self.trial_closest, surface_over_radius, out=self.trial_closest)
-        self.trial_reached |= inside
+        self.trial_closest = np.minimum(self.trial_closest, surface_over_radius)
+        self.trial_reached = self.trial_reached | inside
 
     def end_trial(self, i: int, success: bool, **record: Any) -> None:
         """Record simulation i's current trial, then start the next or finish the episode."""
@@ -412,9 +484,8 @@ class HCIEnv(gym.Env):
         return self.sim.reset()[0], {}
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
-        reward, terminated, truncated, infos = self.sim.step(action)
-        obs = self.sim.observation()[0]
-        return obs, float(reward[0]), bool(terminated[0]), bool(truncated[0]), infos[0]
+        reward, terminated, truncated, info = self.sim.step_one(action)
+        return self.sim.observation()[0], reward, terminated, truncated, info
 
     def __getstate__(self) -> dict:
         return {"args": self._args}

@@ -100,12 +100,12 @@ class ChoiceReactionSim(TaskSim):
         self.colour[i] = choices[rng.integers(len(choices))]
         self.counts[i] = 0.0
 
-    def task_observation(self) -> np.ndarray:
+    def task_observation(self) -> tuple[np.ndarray, ...]:
         tip = self.site_xpos[:, self.ee]
         onehot = np.eye(4)[self.colour]
         rel = (self.button_face[None, :, :] - tip[:, None, :]).reshape(self.n, 12)
         time = (self.trial_t / self.trial_steps_max)[:, None]
-        return np.concatenate([onehot, rel, time, self.tip_force / self.force_window[1]], axis=1)
+        return (onehot, rel, time, self.tip_force / self.force_window[1])
 
     def update(self, tip: np.ndarray, sensors: np.ndarray | None) -> StepOutcome:
         assert sensors is not None

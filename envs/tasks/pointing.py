@@ -45,16 +45,12 @@ class PointingSim(TaskSim):
         self.radius[i] = rng.uniform(*self.radius_range)
         self.dwell[i] = 0
 
-    def task_observation(self) -> np.ndarray:
-        tip = self.site_xpos[:, self.ee]
-        return np.concatenate(
-            [
-                self.target - tip,
-                self.radius[:, None],
-                (self.dwell / self.dwell_steps)[:, None],
-                (self.trial_t / self.trial_steps_max)[:, None],
-            ],
-            axis=1,
+    def task_observation(self) -> tuple[np.ndarray, ...]:
+        return (
+            self.target - self.site_xpos[:, self.ee],
+            self.radius[:, None],
+            (self.dwell / self.dwell_steps)[:, None],
+            (self.trial_t / self.trial_steps_max)[:, None],
         )
 
     def update(self, tip: np.ndarray, sensors: np.ndarray | None) -> StepOutcome:

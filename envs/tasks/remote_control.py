@@ -142,20 +142,17 @@ class RemoteControlSim(TaskSim):
         """Joystick tilt in [-1, 1] (knob to the user's left positive)."""
         return np.clip(self.qpos[:, self.tilt_qpos] / self.max_tilt, -1.0, 1.0)
 
-    def task_observation(self) -> np.ndarray:
+    def task_observation(self) -> tuple[np.ndarray, ...]:
         tip = self.site_xpos[:, self.ee]
         knob = self.site_xpos[:, self.knob]
         time = (self.t * self.dt / self.episode_seconds)[:, None]
-        return np.concatenate(
-            [
-                knob - tip,
-                self.tilt()[:, None],
-                self.qvel[:, self.tilt_dof][:, None] * 0.1,
-                (self.goal - self.car)[:, None],
-                self.car_vel[:, None],
-                time,
-            ],
-            axis=1,
+        return (
+            knob - tip,
+            self.tilt()[:, None],
+            self.qvel[:, self.tilt_dof][:, None] * 0.1,
+            (self.goal - self.car)[:, None],
+            self.car_vel[:, None],
+            time,
         )
 
     def update(self, tip: np.ndarray, sensors: np.ndarray | None) -> StepOutcome:

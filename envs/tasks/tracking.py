@@ -51,10 +51,9 @@ class TrackingSim(TaskSim):
         self.target[ids] = self.arm.workspace_center + amp * np.sin(angle).sum(axis=2)
         self.target_vel[ids] = amp * (w * np.cos(angle)).sum(axis=2)
 
-    def task_observation(self) -> np.ndarray:
-        tip = self.site_xpos[:, self.ee]
+    def task_observation(self) -> tuple[np.ndarray, ...]:
         time = (self.t * self.dt / self.episode_seconds)[:, None]
-        return np.concatenate([self.target - tip, self.target_vel, time], axis=1)
+        return (self.target - self.site_xpos[:, self.ee], self.target_vel, time)
 
     def update(self, tip: np.ndarray, sensors: np.ndarray | None) -> StepOutcome:
         self._move(np.arange(self.n))

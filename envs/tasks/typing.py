@@ -22,7 +22,15 @@ import numpy as np
 from envs.errors import EnvConfigError
 from envs.models.mirror import mirror_arm
 from envs.phrases import EVAL_PHRASES, levenshtein
-from envs.tasks.base import FINGERTIP_BIT, HCIEnv, Marker, StepOutcome, TaskSim, row_norm
+from envs.tasks.base import (
+    FINGERTIP_BIT,
+    Advance,
+    HCIEnv,
+    Marker,
+    StepOutcome,
+    TaskSim,
+    row_norm,
+)
 
 ROWS = ("qwertyuiop", "asdfghjkl", "zxcvbnm")
 ROW_STAGGER = (0.0, 0.25, 0.75)  # a standard keyboard's row offsets, in key pitches
@@ -60,6 +68,7 @@ class TypingSim(TaskSim):
         keyboard_jitter: float = 0.0,
         stop_at_mistake: bool = True,
         keyboard_offset: tuple[float, float] = KEYBOARD_OFFSET,
+        idle_seconds: float = 0.0,
         **kwargs: Any,
     ) -> None:
         if hands not in (1, 2):
@@ -74,6 +83,9 @@ class TypingSim(TaskSim):
         if keyboard_jitter < 0:
             raise EnvConfigError(f"typing: keyboard_jitter {keyboard_jitter!r} must be >= 0")
         self.jitter = keyboard_jitter
+        if idle_seconds < 0:
+            raise EnvConfigError(f"typing: idle_seconds {idle_seconds!r} must be >= 0")
+        self.idle_seconds = idle_seconds
         if np.shape(keyboard_offset) != (2,) or not keyboard_offset[0] > 0:
             raise EnvConfigError(
                 f"typing: keyboard_offset {keyboard_offset!r} must be [forward, up] in m from "
@@ -102,6 +114,7 @@ class TypingSim(TaskSim):
         self.key_qpos = np.array([m.joint(f"key_{k}").qposadr[0] for k in _names()])
         self.key_top = np.array([m.site(f"key_{k}_top").id for k in _names()])
         self.mocap_pos = self.batch.bind("mocap_pos")
+        self.idle_steps_max = int(round(idle_seconds / self.dt))
         self.space_sites = np.array([m.site("space_right").id, m.site("space_left").id])
         self._hands_setup()
 
@@ -174,8 +187,8 @@ class TypingSim(TaskSim):
             "arm_qpos": self.arm_qpos,
             "arm_dofs": self.arm_dofs,
             "act_cols": np.arange(len(self.muscles) // self.hands),
-            "shoulder": self.arm.shoulder,
-            "frame_sign": np.ones(3),
+            "shoulder": self.shoulder,
+            "frame_sign": None,
         }
         self.hand_info = [right]
         right_keys = self._right_hand_keys()
@@ -188,7 +201,7 @@ class TypingSim(TaskSim):
                 "arm_qpos": np.array([m.joint(j).qposadr[0] for j in self.left["joints"]]),
                 "arm_dofs": np.array([m.joint(j).dofadr[0] for j in self.left["joints"]]),
                 "act_cols": np.arange(nact, 2 * nact),
-                "shoulder": self.left["shoulder"],
+                "shoulder": np.reshape(self.left["shoulder"], (1, 3)),
                 "frame_sign": np.array([1.0, -1.0, 1.0]),  # mirrored: y flips
             }
             self.hand_info.append(left)
@@ -243,10 +256,21 @@ class TypingSim(TaskSim):
             self.target[i] = KEYS.index(self.phrases[i][self.trial_index[i]])
         else:
             self.target[i] = self.own_keys[self.rngs[i].integers(len(self.own_keys))]
+            if self.idle_steps_max and self.trial_index[i] > 0:
+                self._idle(i)
         self.active[i] = self.key_hand[self.target[i]]
         if self.hands == 2:  # observe and drive the hand that types this key (n = 1)
             for name, value in self.hand_info[self.active[i]].items():
                 setattr(self, name, value)
+
+    def _idle(self, i: int) -> None:
+        """Practice for two-hand typing: before the next key, hold the last excitation for a
+        random time, as the idle hand does while the other one types (up to idle_seconds)."""
+        steps = int(self.rngs[i].integers(self.idle_steps_max + 1))
+        if steps:
+            self.batch.step([i], nstep=steps * self.frame_skip, stage=mujoco.mjtStage.mjSTAGE_VEL)
+            # a key the resting finger holds down is not a new press when practice goes on
+            self.was_pressed[i] |= self._depths()[i] * self.travel >= self.activation
 
     def _target_point(self) -> np.ndarray:
         sites = self.key_top[self.target]
@@ -256,7 +280,7 @@ class TypingSim(TaskSim):
     def _depths(self) -> np.ndarray:
         return np.clip(-self.qpos[:, self.key_qpos] / self.travel, 0.0, 1.0)
 
-    def task_observation(self) -> np.ndarray:
+    def task_observation(self) -> tuple[np.ndarray, ...]:
         idx = np.arange(self.n)
         tips = self.site_xpos[:, self.ee]
         depth = self._depths()
@@ -264,23 +288,21 @@ class TypingSim(TaskSim):
         others = depth.copy()
         others[idx, self.target] = 0.0
         time = (self.trial_t / self.trial_steps_max)[:, None]
-        return np.concatenate(
-            [
-                (self._target_point() - tips) * self.frame_sign,
-                target_depth[:, None],
-                others.max(axis=1)[:, None],
-                time,
-            ],
-            axis=1,
+        to_target = self._target_point() - tips
+        return (
+            to_target if self.frame_sign is None else to_target * self.frame_sign,
+            target_depth[:, None],
+            others.max(axis=1)[:, None],
+            time,
         )
 
-    def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[dict]]:
+    def _advance(self, actions: np.ndarray) -> Advance:
         if self.hands == 1:
-            return super().step(actions)
+            return super()._advance(actions)
         # the one-hand action drives the active hand; the other hand keeps its last excitation,
         # resting where it pressed its last key (relaxed, it would fall onto the keyboard)
         self.excitation[:, self.act_cols] = np.asarray(actions, dtype=float).reshape(self.n, -1)
-        return super().step(self.excitation)
+        return super()._advance(self.excitation)
 
     def _nearer_to_active_hand(self) -> np.ndarray:
         """(1, keys): keys whose top is nearer to the active fingertip than to the idle one."""

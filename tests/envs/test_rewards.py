@@ -69,7 +69,8 @@ def test_ejk_work_uses_joint_torques_and_velocities():
 
 def test_compose_terms_sum_exactly_and_carry_the_weights():
     cfg = RewardConfig(bonus_weight=8, distance_weight=3, effort_model="dc", effort_weight=0.7)
-    reward, weighted, raw = compose(cfg, np.array([1.0]), np.array([0.02]), np.array([0.1]))
+    terms = (np.array([1.0]), np.array([0.02]), np.array([0.1]))
+    reward, weighted, raw = compose(cfg.signed_weights(), *terms)
     assert reward[0] == sum(weighted[0].tolist())
     np.testing.assert_allclose(weighted[0], [8.0, -0.06, -0.07])
     np.testing.assert_allclose(raw[0], [1.0, 0.02, 0.1])

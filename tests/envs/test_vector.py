@@ -6,8 +6,12 @@ from envs.rewards import RewardConfig
 from envs.vector import BatchedVecEnv
 
 
-@pytest.mark.parametrize("task", ["pointing", "tracking", "choice_reaction"])
+@pytest.mark.parametrize(
+    "task", ["pointing", "tracking", "choice_reaction", "typing", "remote_control"]
+)
 def test_batched_matches_single_env_step_for_step(task):
+    """The VecEnv's `step` and the single env's `step_one` are separate code paths over the
+    same task hooks: rewards, terms, observations and metrics agree exactly."""
     n, steps, seed = 3, 900, 11  # long enough for pointing/choice trials to end and reset
     cfg = RewardConfig(effort_model="ejk", effort_weight=0.3)
     vec = BatchedVecEnv(task, n, reward=cfg, seed=seed)
@@ -23,12 +27,17 @@ def test_batched_matches_single_env_step_for_step(task):
         for i, env in enumerate(singles):
             obs, rew, term, trunc, info = env.step(actions[t, i])
             assert rew_v[i] == np.float32(rew)
+            assert info_v[i]["reward_terms"] == info["reward_terms"]
+            assert info_v[i]["reward_raw"] == info["reward_raw"]
+            assert info_v[i]["reward_weights"] == info["reward_weights"]
             assert done_v[i] == (term or trunc)
             if term or trunc:
                 dones += 1
                 np.testing.assert_array_equal(info_v[i]["terminal_observation"], obs)
                 assert info_v[i]["episode_metrics"] == info["episode_metrics"]
+                assert info_v[i]["episode_diagnostics"] == info["episode_diagnostics"]
                 obs, _ = env.reset()
             np.testing.assert_array_equal(obs_v[i], obs)
+    assert dones >= n  # episodes ended and were reset on both sides
     if task == "tracking":
         assert dones == n * (steps // 200)
