@@ -87,7 +87,7 @@ def distance_term(d: np.ndarray, kind: str) -> np.ndarray:
     if kind == "squared":
         return d * d
     if kind == "exponential":
-        return np.expm1(d * -10.0) * -0.1  # (1 - e^-10d) / 10, in three numpy calls
+        return (1.0 - np.exp(-10.0 * d)) / 10.0
     raise unknown_name("distance_kind", kind, DISTANCE_KINDS)
 
 
