@@ -58,7 +58,6 @@ KEYBOARD_JITTER = 0.03  # practice on shifted keyboards: the mirrored hand's key
 # episode, the states after a failure were never practised, and in phrases one miss led to the
 # next (time-outs fell from 498 to 38 of 1,625 keys typed at 1.8M steps)
 STOP_AT_MISTAKE = False
-IDLE_SECONDS = 0.0
 
 
 def typing_cer(model, phrases: list[str], hands: int = 2) -> tuple[float, list[str]]:
@@ -86,7 +85,6 @@ def learn_typing(reward: dict, budget: int, eval_every: int, seed: int = 0) -> d
         "keys_per_episode": KEYS_PER_EPISODE,
         "keyboard_jitter": KEYBOARD_JITTER,
         "stop_at_mistake": STOP_AT_MISTAKE,
-        "idle_seconds": IDLE_SECONDS,
     }
     venv = BatchedVecEnv("typing", 16, reward=config, seed=seed * 1000, **practice)
     model = PPO("MlpPolicy", venv, seed=seed, verbose=0, **PPO_DEFAULTS)

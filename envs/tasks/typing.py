@@ -68,7 +68,6 @@ class TypingSim(TaskSim):
         keyboard_jitter: float = 0.0,
         stop_at_mistake: bool = True,
         keyboard_offset: tuple[float, float] = KEYBOARD_OFFSET,
-        idle_seconds: float = 0.0,
         **kwargs: Any,
     ) -> None:
         if hands not in (1, 2):
@@ -83,9 +82,6 @@ class TypingSim(TaskSim):
         if keyboard_jitter < 0:
             raise EnvConfigError(f"typing: keyboard_jitter {keyboard_jitter!r} must be >= 0")
         self.jitter = keyboard_jitter
-        if idle_seconds < 0:
-            raise EnvConfigError(f"typing: idle_seconds {idle_seconds!r} must be >= 0")
-        self.idle_seconds = idle_seconds
         if np.shape(keyboard_offset) != (2,) or not keyboard_offset[0] > 0:
             raise EnvConfigError(
                 f"typing: keyboard_offset {keyboard_offset!r} must be [forward, up] in m from "
@@ -114,7 +110,6 @@ class TypingSim(TaskSim):
         self.key_qpos = np.array([m.joint(f"key_{k}").qposadr[0] for k in _names()])
         self.key_top = np.array([m.site(f"key_{k}_top").id for k in _names()])
         self.mocap_pos = self.batch.bind("mocap_pos")
-        self.idle_steps_max = int(round(idle_seconds / self.dt))
         self.space_sites = np.array([m.site("space_right").id, m.site("space_left").id])
         self._hands_setup()
 
@@ -256,21 +251,10 @@ class TypingSim(TaskSim):
             self.target[i] = KEYS.index(self.phrases[i][self.trial_index[i]])
         else:
             self.target[i] = self.own_keys[self.rngs[i].integers(len(self.own_keys))]
-            if self.idle_steps_max and self.trial_index[i] > 0:
-                self._idle(i)
         self.active[i] = self.key_hand[self.target[i]]
         if self.hands == 2:  # observe and drive the hand that types this key (n = 1)
             for name, value in self.hand_info[self.active[i]].items():
                 setattr(self, name, value)
-
-    def _idle(self, i: int) -> None:
-        """Practice for two-hand typing: before the next key, hold the last excitation for a
-        random time, as the idle hand does while the other one types (up to idle_seconds)."""
-        steps = int(self.rngs[i].integers(self.idle_steps_max + 1))
-        if steps:
-            self.batch.step([i], nstep=steps * self.frame_skip, stage=mujoco.mjtStage.mjSTAGE_VEL)
-            # a key the resting finger holds down is not a new press when practice goes on
-            self.was_pressed[i] |= self._depths()[i] * self.travel >= self.activation
 
     def _target_point(self) -> np.ndarray:
         sites = self.key_top[self.target]

@@ -182,24 +182,6 @@ def test_chained_practice_can_go_on_after_a_mistake_as_phrase_typing_does():
     assert bonus.count(sim.reward_config.bonus_weight) == 1  # the correct press, once
 
 
-def test_idle_practice_lets_the_arm_rest_a_random_time_between_keys():
-    """With idle_seconds the arm goes on under its last excitation between chained keys, as an
-    idle hand does while the other one types; the policy's step count does not see that time."""
-    kwargs = {"keys_per_episode": 3, "stop_at_mistake": False}
-    clocks = []
-    for env in (envs.make("typing", **kwargs), envs.make("typing", idle_seconds=1.0, **kwargs)):
-        env.reset(seed=0)
-        for _ in range(2 * 60 + 1):  # two 3 s time-outs, then one step of the third key
-            env.step(np.full(env.action_space.shape, 0.05))
-        assert env.sim.trial_index[0] == 2
-        clocks.append(float(env.sim.batch.bind("time")[0]))
-    stepped = 121 * env.sim.dt
-    assert clocks[0] == pytest.approx(stepped)
-    assert stepped + env.sim.dt <= clocks[1] <= stepped + 2 * 1.0 + 1e-9
-    with pytest.raises(EnvConfigError, match="idle_seconds"):
-        envs.make("typing", idle_seconds=-1.0)
-
-
 def test_practice_can_shift_the_keyboard_and_observes_where_the_keys_are():
     env = envs.make("typing", keyboard_jitter=0.03)
     sim = env.sim
