@@ -162,7 +162,7 @@ class TaskSim:
         # operands of the per-step numpy calls as arrays of the operands' shape: numpy's cost
         # per call on a few numbers is lowest without Python scalars or broadcasting
         self.no_excitation, self.full_excitation = np.zeros((n, nact)), np.ones((n, nact))
-        self.qacc_bounds = tuple(np.full((n, nv), v) for v in (QACC_SCALE, -10.0, 10.0))
+        self.obs_scales = tuple(np.full((n, nv), v) for v in (QVEL_SCALE, QACC_SCALE, -10.0, 10.0))
         self._init_bookkeeping()
 
     # ----------------------------------------------------------------- task hooks
@@ -318,11 +318,11 @@ class TaskSim:
         observation."""
         qpos = self.qpos[:, self.arm_qpos]
         tip = self.site_xpos[:, self.ee] - self.shoulder
-        qacc_scale, qacc_low, qacc_high = self.qacc_bounds
+        qvel_scale, qacc_scale, qacc_low, qacc_high = self.obs_scales
         parts = (
             np.sin(qpos),
             np.cos(qpos),
-            self.qvel[:, self.arm_dofs] * QVEL_SCALE,
+            self.qvel[:, self.arm_dofs] * qvel_scale,
             np.minimum(np.maximum(self.qacc[:, self.arm_dofs] * qacc_scale, qacc_low), qacc_high),
             self.act[:, self.act_cols],
             tip if self.frame_sign is None else tip * self.frame_sign,
