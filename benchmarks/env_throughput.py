@@ -6,7 +6,8 @@ physics = raw mj_step per second divided by the frame skip (env-step equivalents
 env = the gymnasium env; vec = BatchedVecEnv with 16 envs; ppo = PPO (16 envs x 256 steps,
 batch 256, 10 epochs, [64, 64]) learning, torch on one thread. All measured in one run:
 physics, env and vec take turns in ROUNDS short windows each and report their best window, so
-that a burst of load from elsewhere on the machine slows one window, not the comparison.
+that a burst of load from elsewhere on the machine slows one window, not the comparison; PPO
+reports its best of ROUNDS / 2 chunks of 8,192 steps.
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ from envs.vector import BatchedVecEnv
 TASK = "pointing"
 
 
-ROUNDS = 5
+ROUNDS = 10
 
 
 def rate(fn, seconds: float) -> float:
@@ -95,10 +96,11 @@ def measure(model: str, seconds: float) -> dict:
         verbose=0,
     )
     ppo.learn(4096)
-    steps = max(4096 * 4, int(4096 * seconds))
-    start = time.perf_counter()
-    ppo.learn(steps, reset_num_timesteps=False)
-    ppo_rate = steps / (time.perf_counter() - start)
+    ppo_rate = 0.0
+    for _ in range(ROUNDS // 2):  # the best of several chunks of two rollouts and updates
+        start = time.perf_counter()
+        ppo.learn(2 * 4096, reset_num_timesteps=False)
+        ppo_rate = max(ppo_rate, 2 * 4096 / (time.perf_counter() - start))
     return {
         "model": model,
         "physics_steps_per_s": round(physics_rate),
