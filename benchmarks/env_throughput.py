@@ -28,9 +28,7 @@ from envs.errors import EnvConfigError
 from envs.vector import BatchedVecEnv
 
 TASK = "pointing"
-
-
-ROUNDS = 10
+ROUNDS = 10  # measurement windows of physics, env and vec, taking turns
 
 
 def rate(fn, seconds: float) -> float:
