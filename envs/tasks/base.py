@@ -139,8 +139,7 @@ class TaskSim:
         # the observed arm (a two-hand task switches these to the active arm)
         self.act_cols: slice | np.ndarray = slice(None)
         self.shoulder = np.asarray(self.arm.shoulder, dtype=float).reshape(1, 3)
-        # None for the arm as built; (1, -1, 1) observes a mirrored arm as the right one
-        self.frame_sign: np.ndarray | None = None
+        self.frame_sign = np.ones((1, 3))  # (1, -1, 1) observes a mirrored arm as the right one
         work = [m.joint(j).dofadr[0] for j in self.arm.work_joints] or dofs
         self.batch = mujoco.batch.Batch(m, n, nthread=nthread, persistent=True)
         b = self.batch
@@ -325,7 +324,7 @@ class TaskSim:
             self.qvel[:, self.arm_dofs] * qvel_scale,
             np.minimum(np.maximum(self.qacc[:, self.arm_dofs] * qacc_scale, qacc_low), qacc_high),
             self.act[:, self.act_cols],
-            tip if self.frame_sign is None else tip * self.frame_sign,
+            tip * self.frame_sign,
             *self.task_observation(),
         )
         return np.concatenate(parts, axis=1, dtype=np.float32)

@@ -183,7 +183,7 @@ class TypingSim(TaskSim):
             "arm_dofs": self.arm_dofs,
             "act_cols": np.arange(len(self.muscles) // self.hands),
             "shoulder": self.shoulder,
-            "frame_sign": None,
+            "frame_sign": self.frame_sign,
         }
         self.hand_info = [right]
         right_keys = self._right_hand_keys()
@@ -197,7 +197,7 @@ class TypingSim(TaskSim):
                 "arm_dofs": np.array([m.joint(j).dofadr[0] for j in self.left["joints"]]),
                 "act_cols": np.arange(nact, 2 * nact),
                 "shoulder": np.reshape(self.left["shoulder"], (1, 3)),
-                "frame_sign": np.array([1.0, -1.0, 1.0]),  # mirrored: y flips
+                "frame_sign": np.array([[1.0, -1.0, 1.0]]),  # mirrored: y flips
             }
             self.hand_info.append(left)
             self.start_pose_qpos.append(left["arm_qpos"])
@@ -272,9 +272,8 @@ class TypingSim(TaskSim):
         others = depth.copy()
         others[idx, self.target] = 0.0
         time = (self.trial_t / self.trial_steps_max)[:, None]
-        to_target = self._target_point() - tips
         return (
-            to_target if self.frame_sign is None else to_target * self.frame_sign,
+            (self._target_point() - tips) * self.frame_sign,
             target_depth[:, None],
             others.max(axis=1)[:, None],
             time,
