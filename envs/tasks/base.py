@@ -150,8 +150,10 @@ class TaskSim:
         self.effort = Effort(reward.effort_model, n, m.nv, self.dt, np.array(work, dtype=int))
         self.weights = reward.weights()
         self.signed_weights = reward.signed_weights()
+        self.signed_weight_values = tuple(self.signed_weights.tolist())  # for step_one
         self.episode_steps = int(round(self.episode_seconds / self.dt))
         self.trial_steps_max = int(round(self.trial_seconds / self.dt))
+        self.trial_limit = np.full(n, self.trial_steps_max)  # the same, as a per-step operand
         self.rngs = [np.random.default_rng(None if seed is None else seed + i) for i in range(n)]
         nact = len(self.muscles)
         nq, nv = len(joints), len(joints)
@@ -248,7 +250,7 @@ class TaskSim:
         effort = float(self.effort.step(u, self.qacc, self.qvel, self.tau)[0])
         bonus = float(out.bonus[0])
         fdist = float(distance_term(out.distance[0], self.reward_config.distance_kind))
-        wb, wd, we = self.signed_weights.tolist()
+        wb, wd, we = self.signed_weight_values
         b, d, e = TERM_NAMES
         terms = {b: bonus * wb, d: fdist * wd, e: effort * we}
         reward = terms[b] + terms[d] + terms[e]
@@ -290,8 +292,8 @@ class TaskSim:
         diverged = self._diverged()
         tip = self.site_xpos[:, self.ee].copy()
         # rebinding (not +=): in-place numpy operations cost more on arrays of one row
-        self.t = self.t + 1
-        self.trial_t = self.trial_t + 1
+        self.t = self.t + self.one_step
+        self.trial_t = self.trial_t + self.one_step
         return u, tip, self.update(tip, sensors), diverged
 
     def _add_episode_end(self, i: int, info: dict, diverged: bool) -> None:
@@ -362,6 +364,7 @@ class TaskSim:
     def _init_bookkeeping(self) -> None:
         n = self.n
         self.t = np.zeros(n, dtype=int)
+        self.one_step = np.ones(n, dtype=int)
         self.trial_t = np.zeros(n, dtype=int)
         self.trial_index = np.zeros(n, dtype=int)
         self.finished = np.zeros(n, dtype=bool)  # the task ended the episode

@@ -129,7 +129,7 @@ class ChoiceReactionSim(TaskSim):
         np.maximum(self.counts[:, 3], correct.max(axis=1), out=self.counts[:, 3])
         d = row_norm(tip - self.button_face[self.colour])
         self.note_approach(d / BUTTON_HALF[1], touched)
-        timeout = self.trial_t >= self.trial_steps_max
+        timeout = self.trial_t >= self.trial_limit
         ended = success | timeout
         for i in ended.nonzero()[0]:
             wrong_n, side_n, touch_n, peak = self.counts[i]

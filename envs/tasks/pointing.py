@@ -38,6 +38,7 @@ class PointingSim(TaskSim):
         self.dwell = np.zeros(n, dtype=int)
         super().__init__(n, **kwargs)
         self.dwell_steps = max(1, int(round(dwell_seconds / self.dt)))
+        self.dwell_limit = np.full(n, self.dwell_steps)  # the same, as a per-step operand
 
     def new_trial(self, i: int) -> None:
         rng = self.rngs[i]
@@ -58,9 +59,9 @@ class PointingSim(TaskSim):
         surface = np.maximum(d - self.radius, 0.0)
         inside = d < self.radius
         self.note_approach(surface / self.radius, inside)
-        self.dwell = (self.dwell + 1) * inside  # consecutive steps inside
-        success = self.dwell >= self.dwell_steps
-        timeout = self.trial_t >= self.trial_steps_max
+        self.dwell = (self.dwell + self.one_step) * inside  # consecutive steps inside
+        success = self.dwell >= self.dwell_limit
+        timeout = self.trial_t >= self.trial_limit
         ended = success | timeout
         for i in ended.nonzero()[0]:
             self.end_trial(i, bool(success[i]), radius=float(self.radius[i]))
