@@ -271,6 +271,8 @@ class TypingSim(TaskSim):
         target_depth = depth[idx, self.target]
         others = depth.copy()
         others[idx, self.target] = 0.0
+        if self.hands == 2:  # the idle hand's resting key is not the active hand's concern
+            others *= self._nearer_to_active_hand()
         time = (self.trial_t / self.trial_steps_max)[:, None]
         return (
             (self._target_point() - tips) * self.frame_sign,
@@ -309,7 +311,7 @@ class TypingSim(TaskSim):
         success = events[idx, self.target]
         inside = d < 0.6 * self.pitch
         self.note_approach(np.maximum(d / self.pitch - 0.5, 0.0), inside)
-        timeout = self.trial_t >= self.trial_steps_max
+        timeout = self.trial_t >= self.trial_limit
         for i in np.flatnonzero(events.any(axis=1) | timeout):
             hit = np.flatnonzero(events[i])
             self.typed[i].extend(KEYS[k] for k in hit)

@@ -182,6 +182,21 @@ def test_chained_practice_can_go_on_after_a_mistake_as_phrase_typing_does():
     assert bonus.count(sim.reward_config.bonus_weight) == 1  # the correct press, once
 
 
+def test_the_active_hand_does_not_observe_the_key_the_idle_hand_rests_on():
+    env = envs.make("typing", hands=2, phrase=True)
+    env.sim.next_phrase = "qp"
+    env.reset(seed=0)
+    push(env, "q", 6.0, steps=3)  # the left hand's key; the right hand types p next
+    xfrc = env.sim.batch.bind("xfrc_applied")
+    xfrc[0, env.sim.model.body("key_q").id, 2] = -6.0  # the resting left hand holds q down
+    obs = env.step(np.zeros(env.action_space.shape))[0]
+    assert env.sim.active[0] == 0 and env.sim._depths()[0, KEYS.index("q")] > 0.75
+    assert obs[-2] < 0.05  # deepest other key: at rest (4% under gravity); q is the idle hand's
+    push(env, "m", 3.0, steps=3)  # near the right hand: observed (pressed short of typing)
+    assert env.sim.typed[0] == ["q"]
+    assert env.sim.observation()[0, -2] > 0.3
+
+
 def test_practice_can_shift_the_keyboard_and_observes_where_the_keys_are():
     env = envs.make("typing", keyboard_jitter=0.03)
     sim = env.sim
