@@ -5,9 +5,10 @@
 
 Typing: PPO (16 batched envs, the sweeper's defaults) trains the right hand on its half of the
 keyboard with the paper's reward (exponential distance w=1 + bonus w=30), practising 5 keys in
-a row per episode (going on after a mistake or time-out) on a keyboard shifted by up to 3 cm;
-every `--eval-every` steps both hands (the left one mirrored, driven by the same policy) type
-the 50 fixed evaluation phrases key by key, and the character error rate is measured.
+a row per episode (going on after a mistake or time-out, resting up to 1 s between keys) on a
+keyboard shifted by up to 3 cm; every `--eval-every` steps both hands (the left one mirrored,
+driven by the same policy) type the 50 fixed evaluation phrases key by key, and the character
+error rate is measured.
 `steps` / `wall_s`: the first evaluation with CER <= 10% (training wall time without the
 evaluations), or the budget; `cer`: that evaluation's CER. With --json one line
 {"typing": {"cer", "steps", "wall_s", ...}, "remote_control": {"success_rate", "steps",
@@ -58,6 +59,10 @@ KEYBOARD_JITTER = 0.03  # practice on shifted keyboards: the mirrored hand's key
 # episode, the states after a failure were never practised, and in phrases one miss led to the
 # next (time-outs fell from 498 to 38 of 1,625 keys typed at 1.8M steps)
 STOP_AT_MISTAKE = False
+# between practice keys the arm rests for up to 1 s under its last excitation, as the idle hand
+# does while the other one types (keys after the other hand's key: 91 instead of 123 of 968
+# mistyped at 2M steps)
+REST_BETWEEN_KEYS = 1.0
 
 
 def typing_cer(model, phrases: list[str], hands: int = 2) -> tuple[float, list[str]]:
@@ -85,6 +90,7 @@ def learn_typing(reward: dict, budget: int, eval_every: int, seed: int = 0) -> d
         "keys_per_episode": KEYS_PER_EPISODE,
         "keyboard_jitter": KEYBOARD_JITTER,
         "stop_at_mistake": STOP_AT_MISTAKE,
+        "rest_between_keys": REST_BETWEEN_KEYS,
     }
     venv = BatchedVecEnv("typing", 16, reward=config, seed=seed * 1000, **practice)
     model = PPO("MlpPolicy", venv, seed=seed, verbose=0, **PPO_DEFAULTS)

@@ -1,13 +1,17 @@
 # The paper's keyboard-typing case study: distance + bonus (w_bonus = 30), + DC effort,
 # distance only, bonus only (and the no-reward control, in the grid). The right hand trains on
 # its half of the keyboard, 5 keys in a row per episode (going on after a mistake, as phrase
-# typing does) on a keyboard shifted by up to 3 cm (as benchmarks/learn_case_studies.py); the
-# evaluation types phrases of the fixed evaluation set with both hands (the left one mirrored)
-# and reports the CER.
+# typing does, and resting up to 1 s between keys, as the idle hand does) on a keyboard shifted
+# by up to 3 cm (as benchmarks/learn_case_studies.py); the evaluation types phrases of the fixed
+# evaluation set with both hands (the left one mirrored) and reports the CER.
 study: typing_case_study
 task: typing
 model: arm
-task_kwargs: {keys_per_episode: 5, keyboard_jitter: 0.03, stop_at_mistake: false}
+task_kwargs:
+  keys_per_episode: 5
+  keyboard_jitter: 0.03
+  stop_at_mistake: false
+  rest_between_keys: 1.0
 reward:
   bonus_weight: [0, 30]
   distance_kind: exponential

@@ -24,6 +24,7 @@ from envs.models.mirror import mirror_arm
 from envs.phrases import EVAL_PHRASES, levenshtein
 from envs.tasks.base import (
     FINGERTIP_BIT,
+    VEL_STAGE,
     Advance,
     HCIEnv,
     Marker,
@@ -67,6 +68,7 @@ class TypingSim(TaskSim):
         keys_per_episode: int = 1,
         keyboard_jitter: float = 0.0,
         stop_at_mistake: bool = True,
+        rest_between_keys: float = 0.0,
         keyboard_offset: tuple[float, float] = KEYBOARD_OFFSET,
         **kwargs: Any,
     ) -> None:
@@ -92,6 +94,9 @@ class TypingSim(TaskSim):
             raise EnvConfigError(f"typing: keys_per_episode {keys_per_episode!r} must be >= 1")
         self.hands, self.phrase_mode = hands, phrase
         self.stop_at_mistake = stop_at_mistake
+        if rest_between_keys < 0:
+            raise EnvConfigError(f"typing: rest_between_keys {rest_between_keys!r} must be >= 0")
+        self.rest_max = rest_between_keys
         if keys_per_episode > 1 and not phrase:  # chained keys: move on from the last press
             self.n_trials = keys_per_episode
             self.episode_seconds = keys_per_episode * self.trial_seconds
@@ -325,7 +330,16 @@ class TypingSim(TaskSim):
                     self.finished[i] = True  # practice: a mistake or a time-out ends it
                 # a press ends the episode in a true terminal state; a time-out truncates it
                 self.terminal[i] = self.finished[i] and not timeout[i]
+                if self.rest_max and not self.phrase_mode and not self.finished[i]:
+                    self._rest(i)
         return StepOutcome(success.astype(float), d, np.maximum(d - 0.5 * self.pitch, 0.0), inside)
+
+    def _rest(self, i: int) -> None:
+        """Practice: before its next key, simulation i's arm rests for up to `rest_between_keys`
+        seconds under its last excitation, as the idle hand does while the other one types."""
+        steps = int(self.rngs[i].integers(round(self.rest_max / self.dt) + 1))
+        if steps:
+            self.batch.step([i], nstep=steps * self.frame_skip, stage=VEL_STAGE)
 
     def episode_metrics(self, i: int) -> dict[str, float]:
         steps = max(int(self.t[i]), 1)

@@ -182,6 +182,22 @@ def test_chained_practice_can_go_on_after_a_mistake_as_phrase_typing_does():
     assert bonus.count(sim.reward_config.bonus_weight) == 1  # the correct press, once
 
 
+def test_practice_can_rest_the_arm_between_keys_as_the_idle_hand_does():
+    env = envs.make("typing", keys_per_episode=3, rest_between_keys=1.0)
+    env.reset(seed=0)
+    sim = env.sim
+    clock = sim.batch.bind("time")
+    rests = []
+    for _ in range(2):
+        push(env, KEYS[sim.target[0]], 6.0)
+        rests.append(clock[0] - sim.t[0] * sim.dt)  # simulated time beyond the env's steps
+    assert sim.trial_index[0] == 2 and not sim.finished[0]
+    assert 0 < rests[0] < rests[1] <= 2.0 + 1e-9  # two rests of up to 1 s each
+    assert np.allclose(np.array(rests) / sim.dt, np.round(np.array(rests) / sim.dt))
+    with pytest.raises(EnvConfigError, match="rest_between_keys"):
+        envs.make("typing", rest_between_keys=-1.0)
+
+
 def test_the_active_hand_does_not_observe_the_key_the_idle_hand_rests_on():
     env = envs.make("typing", hands=2, phrase=True)
     env.sim.next_phrase = "qp"

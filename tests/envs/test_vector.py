@@ -5,17 +5,27 @@ import envs
 from envs.rewards import RewardConfig
 from envs.vector import BatchedVecEnv
 
+TYPING_PRACTICE = {"keys_per_episode": 5, "stop_at_mistake": False, "rest_between_keys": 1.0}
+
 
 @pytest.mark.parametrize(
-    "task", ["pointing", "tracking", "choice_reaction", "typing", "remote_control"]
+    "task, kwargs",
+    [
+        ("pointing", {}),
+        ("tracking", {}),
+        ("choice_reaction", {}),
+        ("typing", {}),
+        ("typing", TYPING_PRACTICE),
+        ("remote_control", {}),
+    ],
 )
-def test_batched_matches_single_env_step_for_step(task):
+def test_batched_matches_single_env_step_for_step(task, kwargs):
     """The VecEnv's `step` and the single env's `step_one` are separate code paths over the
     same task hooks: rewards, terms, observations and metrics agree exactly."""
     n, steps, seed = 3, 900, 11  # long enough for pointing/choice trials to end and reset
     cfg = RewardConfig(effort_model="ejk", effort_weight=0.3)
-    vec = BatchedVecEnv(task, n, reward=cfg, seed=seed)
-    singles = [envs.make(task, reward=cfg) for _ in range(n)]
+    vec = BatchedVecEnv(task, n, reward=cfg, seed=seed, **kwargs)
+    singles = [envs.make(task, reward=cfg, **kwargs) for _ in range(n)]
     rng = np.random.default_rng(0)
     actions = rng.uniform(0, 0.5, (steps, n, vec.action_space.shape[0]))
     obs_v = vec.reset()
