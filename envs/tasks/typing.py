@@ -43,6 +43,10 @@ KEY_HEIGHT = 0.006  # half height of a key cap (m)
 # keys nearest the body at the midline (b, typed by the right hand, and the left hand's v) lie
 # 3-5 cm out of reach here; (0.45, -0.36) brings every key within reach of the hand typing it
 KEYBOARD_OFFSET = (0.40, -0.32)
+# the target key's offset from the fingertip is observed in units of 10 cm: in metres, the few
+# centimetres that tell the target from its neighbour were small inputs, and the policy learned
+# to aim more slowly (CER 0.145 instead of 0.113 at 2M steps, one seed)
+OFFSET_SCALE = 10.0
 
 
 class TypingSim(TaskSim):
@@ -280,7 +284,7 @@ class TypingSim(TaskSim):
             others *= self._nearer_to_active_hand()
         time = (self.trial_t / self.trial_steps_max)[:, None]
         return (
-            (self._target_point() - tips) * self.frame_sign,
+            (self._target_point() - tips) * (self.frame_sign * OFFSET_SCALE),
             target_depth[:, None],
             others.max(axis=1)[:, None],
             time,

@@ -8,7 +8,7 @@ import envs
 from envs.errors import EnvConfigError
 from envs.phrases import EVAL_PHRASES, PHRASES, cer, levenshtein
 from envs.rewards import RewardConfig
-from envs.tasks.typing import KEYS
+from envs.tasks.typing import KEYS, OFFSET_SCALE
 
 
 def push(env, key, force, steps=10):
@@ -221,7 +221,7 @@ def test_practice_can_shift_the_keyboard_and_observes_where_the_keys_are():
         obs, _ = env.reset(seed=seed)
         top = sim.site_xpos[0, sim.key_top[sim.target[0]]]
         tip = sim.site_xpos[0, sim.ee]
-        np.testing.assert_allclose(obs[-6:-3], top - tip, rtol=1e-5, atol=1e-6)
+        np.testing.assert_allclose(obs[-6:-3], (top - tip) * OFFSET_SCALE, rtol=1e-5, atol=1e-5)
         tops.append(sim.site_xpos[0, sim.key_top].copy())
     shift = tops[1] - tops[0]
     assert 0 < np.abs(shift[0, :2]).max() <= 0.06 and np.allclose(shift, shift[0])  # rigidly
