@@ -39,10 +39,11 @@ SPACE_CENTRE, SPACE_WIDTH = 4.75, 5.0  # in pitches from the left edge of the to
 KEYS = "".join(ROWS) + " "
 SPACE_INDEX = len(KEYS) - 1
 KEY_HEIGHT = 0.006  # half height of a key cap (m)
-# the keyboard's centre in front of (x) and below (z) the shoulder (m); on the compact arm the
-# keys nearest the body at the midline (b, typed by the right hand, and the left hand's v) lie
-# 3-5 cm out of reach here; (0.45, -0.36) brings every key within reach of the hand typing it
-KEYBOARD_OFFSET = (0.40, -0.32)
+# the keyboard's centre in front of (x) and below (z) the shoulder (m); on the compact arm only
+# b, the right hand's key nearest the body at the midline, lies out of reach here (by 6 mm, less
+# than the key cap's half width; at (0.40, -0.32) b was 4.7 cm and v 2.7 cm out of reach, and
+# seed 0 typed at CER 0.113 instead of 0.097); (0.45, -0.36) brings every key within reach
+KEYBOARD_OFFSET = (0.43, -0.35)
 # the target key's offset from the fingertip is observed in units of 10 cm: in metres, the few
 # centimetres that tell the target from its neighbour were small inputs, and the policy learned
 # to aim more slowly (CER 0.145 instead of 0.113 at 2M steps, one seed)

@@ -269,8 +269,11 @@ def _worst_reach(**kwargs):
 def test_the_keyboard_can_be_placed_where_each_hand_reaches_every_key_it_types():
     placed = _worst_reach(keyboard_offset=(0.45, -0.36))
     assert max(placed.values()) < 0.003, sorted(placed.items(), key=lambda kv: -kv[1])[:4]
-    # at the default placement the keys nearest the body at the midline are out of reach
+    # at the default placement only b, nearest the body at the midline, is (just) out of reach
     default = _worst_reach()
-    assert default["b"] > 0.03 and default["v"] > 0.02
+    assert 0.003 < default["b"] < 0.01
+    assert max(v for k, v in default.items() if k != "b") < 0.005
+    closer = _worst_reach(keyboard_offset=(0.40, -0.32))
+    assert closer["b"] > 0.03 and closer["v"] > 0.02
     with pytest.raises(EnvConfigError, match="keyboard_offset"):
         envs.make("typing", keyboard_offset=(-0.1, 0.0))
