@@ -8,7 +8,8 @@ keyboard with the paper's reward (exponential distance w=1 + bonus w=30), practi
 a row per episode (going on after a mistake or time-out, resting up to 1 s between keys) on a
 keyboard shifted by up to 3 cm; every `--eval-every` steps both hands (the left one mirrored,
 driven by the same policy) type the 50 fixed evaluation phrases key by key, and the character
-error rate is measured.
+error rate is measured. Evaluations fall on whole PPO rollouts and training never runs past
+`--budget` (2M: every 249,856 steps, the last at 1,998,848).
 `steps` / `wall_s`: the first evaluation with CER <= 10% (training wall time without the
 evaluations), or the budget; `cer`: that evaluation's CER. With --json one line
 {"typing": {"cer", "steps", "wall_s", ...}, "remote_control": {"success_rate", "steps",
@@ -63,6 +64,20 @@ STOP_AT_MISTAKE = False
 # does while the other one types (keys after the other hand's key: 91 instead of 123 of 968
 # mistyped at 2M steps)
 REST_BETWEEN_KEYS = 1.0
+N_ENVS = 16
+
+
+def training_chunks(budget: int, eval_every: int) -> list[int]:
+    """Steps to train before each evaluation: whole PPO rollouts (16 envs x n_steps), about
+    `eval_every` each, the last ending at the last whole rollout within the budget (250,000
+    and 2M: evaluations every 249,856 steps, the 8th at 1,998,848)."""
+    from sweeper.trial import PPO_DEFAULTS
+
+    rollout = N_ENVS * PPO_DEFAULTS["n_steps"]
+    every, total = max(1, eval_every // rollout), budget // rollout
+    if total < 1:
+        raise SystemExit(f"--budget {budget}: at least one rollout of {rollout} steps")
+    return [min(every, total - k) * rollout for k in range(0, total, every)]
 
 
 def typing_cer(model, phrases: list[str], hands: int = 2) -> tuple[float, list[str]]:
@@ -92,12 +107,12 @@ def learn_typing(reward: dict, budget: int, eval_every: int, seed: int = 0) -> d
         "stop_at_mistake": STOP_AT_MISTAKE,
         "rest_between_keys": REST_BETWEEN_KEYS,
     }
-    venv = BatchedVecEnv("typing", 16, reward=config, seed=seed * 1000, **practice)
+    venv = BatchedVecEnv("typing", N_ENVS, reward=config, seed=seed * 1000, **practice)
     model = PPO("MlpPolicy", venv, seed=seed, verbose=0, **PPO_DEFAULTS)
     train_s, curve = 0.0, []
-    while model.num_timesteps < budget:
+    for chunk in training_chunks(budget, eval_every):
         start = time.perf_counter()
-        model.learn(eval_every, reset_num_timesteps=False)
+        model.learn(chunk, reset_num_timesteps=False)
         train_s += time.perf_counter() - start
         cer, typed = typing_cer(model, EVAL_PHRASES)
         one_hand, _ = typing_cer(model, EVAL_PHRASES[:10], hands=1)
@@ -133,13 +148,13 @@ def learn_remote_control(
 
     torch.set_num_threads(1)
     config = RewardConfig(distance_kind="exponential", **reward)
-    venv = BatchedVecEnv("remote_control", 16, reward=config, seed=seed * 1000, **task_kwargs)
+    venv = BatchedVecEnv("remote_control", N_ENVS, reward=config, seed=seed * 1000, **task_kwargs)
     model = PPO("MlpPolicy", venv, seed=seed, verbose=0, **PPO_DEFAULTS)
     eval_env = envs.make("remote_control", reward=config, **task_kwargs)
     train_s, curve = 0.0, []
-    while model.num_timesteps < budget:
+    for chunk in training_chunks(budget, eval_every):
         start = time.perf_counter()
-        model.learn(eval_every, reset_num_timesteps=False)
+        model.learn(chunk, reset_num_timesteps=False)
         train_s += time.perf_counter() - start
         metrics = evaluate(model, eval_env, 10, 12345)["metrics"]
         curve.append([model.num_timesteps, metrics["success_rate"], metrics["mean_distance"]])

@@ -31,7 +31,7 @@ VEL_STAGE = mujoco.mjtStage.mjSTAGE_VEL
 MAX_QVEL = 1e3  # rad/s: a simulation faster than this has diverged
 
 
-def _as_slice(indices: list[int]) -> slice | np.ndarray:
+def as_slice(indices: list[int]) -> slice | np.ndarray:
     """A slice when the indices are one contiguous run (cheaper to index with), else an array."""
     first = int(indices[0])
     if list(indices) == list(range(first, first + len(indices))):
@@ -129,12 +129,12 @@ class TaskSim:
         self.frame_skip = max(1, round(1.0 / (m.opt.timestep * CONTROL_HZ)))
         self.dt = m.opt.timestep * self.frame_skip
         self.muscles = muscle_actuators(m)
-        self.muscle_ctrl = _as_slice(self.muscles.tolist())  # the same, cheaper to index with
+        self.muscle_ctrl = as_slice(self.muscles.tolist())  # the same, cheaper to index with
         self.ee = m.site(self.arm.end_effector).id
         joints = [m.joint(j) for j in arm_joints]
         dofs = [j.dofadr[0] for j in joints]
-        self.arm_qpos = _as_slice([j.qposadr[0] for j in joints])
-        self.arm_dofs = _as_slice(dofs)
+        self.arm_qpos = as_slice([j.qposadr[0] for j in joints])
+        self.arm_dofs = as_slice(dofs)
         self.start_pose_qpos = [self.arm_qpos]  # every arm starts in the model's start pose
         # the observed arm (a two-hand task switches these to the active arm)
         self.act_cols: slice | np.ndarray = slice(None)
@@ -164,6 +164,7 @@ class TaskSim:
         # per call on a few numbers is lowest without Python scalars or broadcasting
         self.no_excitation, self.full_excitation = np.zeros((n, nact)), np.ones((n, nact))
         self.obs_scales = tuple(np.full((n, nv), v) for v in (QVEL_SCALE, QACC_SCALE, -10.0, 10.0))
+        self.bind_observed_arm()
         self._init_bookkeeping()
 
     # ----------------------------------------------------------------- task hooks
@@ -192,6 +193,25 @@ class TaskSim:
     def markers(self, i: int) -> list[Marker]:
         """Visual-only spheres showing simulation i's targets in rendered pictures."""
         return []
+
+    def bind_observed_arm(self) -> None:
+        """Views of the observed arm's end effector and state in the batch's arrays, made once
+        instead of indexing every step; call again after switching the observed arm."""
+        views = {
+            "ee_xpos": (self.site_xpos, self.site_xpos[:, self.ee]),
+            "obs_qpos": (self.qpos, self.qpos[:, self.arm_qpos]),
+            "obs_qvel": (self.qvel, self.qvel[:, self.arm_dofs]),
+            "obs_qacc": (self.qacc, self.qacc[:, self.arm_dofs]),
+            "obs_act": (self.act, self.act[:, self.act_cols]),
+        }
+        for name, (source, view) in views.items():
+            if view.size and not np.shares_memory(view, source):  # indexed by an id array
+                raise EnvConfigError(
+                    f"task {self.name!r} on model {self.arm.name!r}: the arm's {name[4:]} "
+                    "are not one contiguous block of the model; use hinge or slide joints and "
+                    "declare the arm's joints and muscles together"
+                )
+            setattr(self, name, view)
 
     # ---------------------------------------------------------------- the control loop
     def reset(self, ids: np.ndarray | list[int] | None = None) -> np.ndarray:
@@ -280,8 +300,8 @@ class TaskSim:
 
         Returns (clipped excitations, end-effector positions, the task's outcome, diverged).
         """
-        u = np.asarray(actions, dtype=float).reshape(self.n, -1)
-        u = np.minimum(np.maximum(u, self.no_excitation), self.full_excitation)
+        # (n, nu) float64 operands: a single env's (nu,) float32 action broadcasts to one row
+        u = np.minimum(np.maximum(actions, self.no_excitation), self.full_excitation)
         self.ctrl[:, self.muscle_ctrl] = u
         sensors = None
         if self.substep_sensors:
@@ -290,7 +310,7 @@ class TaskSim:
         else:
             self.batch.step(nstep=self.frame_skip, stage=VEL_STAGE)
         diverged = self._diverged()
-        tip = self.site_xpos[:, self.ee].copy()
+        tip = self.ee_xpos.copy()
         # rebinding (not +=): in-place numpy operations cost more on arrays of one row
         self.t = self.t + self.one_step
         self.trial_t = self.trial_t + self.one_step
@@ -317,15 +337,15 @@ class TaskSim:
         """Proprioception of the observed arm (joint angles, velocities, accelerations, muscle
         activations, end effector position relative to the shoulder) followed by the task's
         observation."""
-        qpos = self.qpos[:, self.arm_qpos]
-        tip = self.site_xpos[:, self.ee] - self.shoulder
+        qpos = self.obs_qpos
+        tip = self.ee_xpos - self.shoulder
         qvel_scale, qacc_scale, qacc_low, qacc_high = self.obs_scales
         parts = (
             np.sin(qpos),
             np.cos(qpos),
-            self.qvel[:, self.arm_dofs] * qvel_scale,
-            np.minimum(np.maximum(self.qacc[:, self.arm_dofs] * qacc_scale, qacc_low), qacc_high),
-            self.act[:, self.act_cols],
+            self.obs_qvel * qvel_scale,
+            np.minimum(np.maximum(self.obs_qacc * qacc_scale, qacc_low), qacc_high),
+            self.obs_act,
             tip * self.frame_sign,
             *self.task_observation(),
         )
@@ -373,6 +393,7 @@ class TaskSim:
         self.inside_steps = np.zeros(n)
         self.all_ids = np.arange(n)
         self.none_diverged = np.zeros(n, dtype=bool)
+        self.zeros = np.zeros(n)  # an operand: np.maximum(x, self.zeros) is faster than with 0.0
         # end-effector positions at steps 0..t of the episode, and whether it was inside
         self.tip_history = np.zeros((n, self.episode_steps + 1, 3))
         self.inside_history = np.zeros((n, self.episode_steps + 1), dtype=bool)
@@ -396,6 +417,10 @@ class TaskSim:
         t = np.minimum(self.t, self.episode_steps)
         self.tip_history[self.all_ids, t] = tip
         self.inside_history[self.all_ids, t] = out.inside
+
+    def trial_progress(self) -> np.ndarray:
+        """The time in the current trial as a fraction of the trial's limit, (n, 1)."""
+        return (self.trial_t / self.trial_limit)[:, None]
 
     def note_approach(self, surface_over_radius: np.ndarray, inside: np.ndarray) -> None:
         """Track the closest approach of the current trial (relative to the target's size)."""

@@ -101,10 +101,10 @@ class ChoiceReactionSim(TaskSim):
         self.counts[i] = 0.0
 
     def task_observation(self) -> tuple[np.ndarray, ...]:
-        tip = self.site_xpos[:, self.ee]
+        tip = self.ee_xpos
         onehot = np.eye(4)[self.colour]
         rel = (self.button_face[None, :, :] - tip[:, None, :]).reshape(self.n, 12)
-        time = (self.trial_t / self.trial_steps_max)[:, None]
+        time = self.trial_progress()
         return (onehot, rel, time, self.tip_force / self.force_window[1])
 
     def update(self, tip: np.ndarray, sensors: np.ndarray | None) -> StepOutcome:

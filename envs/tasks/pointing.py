@@ -48,15 +48,15 @@ class PointingSim(TaskSim):
 
     def task_observation(self) -> tuple[np.ndarray, ...]:
         return (
-            self.target - self.site_xpos[:, self.ee],
+            self.target - self.ee_xpos,
             self.radius[:, None],
-            (self.dwell / self.dwell_steps)[:, None],
-            (self.trial_t / self.trial_steps_max)[:, None],
+            (self.dwell / self.dwell_limit)[:, None],
+            self.trial_progress(),
         )
 
     def update(self, tip: np.ndarray, sensors: np.ndarray | None) -> StepOutcome:
         d = row_norm(tip - self.target)
-        surface = np.maximum(d - self.radius, 0.0)
+        surface = np.maximum(d - self.radius, self.zeros)
         inside = d < self.radius
         self.note_approach(surface / self.radius, inside)
         self.dwell = (self.dwell + self.one_step) * inside  # consecutive steps inside

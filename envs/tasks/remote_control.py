@@ -143,7 +143,7 @@ class RemoteControlSim(TaskSim):
         return np.clip(self.qpos[:, self.tilt_qpos] / self.max_tilt, -1.0, 1.0)
 
     def task_observation(self) -> tuple[np.ndarray, ...]:
-        tip = self.site_xpos[:, self.ee]
+        tip = self.ee_xpos
         knob = self.site_xpos[:, self.knob]
         time = (self.t * self.dt / self.episode_seconds)[:, None]
         return (
@@ -161,7 +161,7 @@ class RemoteControlSim(TaskSim):
         self.car = np.clip(self.car + self.car_vel * self.dt, -self.rail, self.rail)
         off = np.abs(self.car - self.goal)
         inside = off < self.half_width
-        car_distance = np.maximum(off - self.half_width, 0.0)
+        car_distance = np.maximum(off - self.half_width, self.zeros)
         knob_distance = row_norm(self.site_xpos[:, self.knob] - tip)
         touching = knob_distance < KNOB_RADIUS + 0.012 + 0.004  # knob + fingertip radii
         self.contact_steps += touching

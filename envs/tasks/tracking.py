@@ -53,12 +53,12 @@ class TrackingSim(TaskSim):
 
     def task_observation(self) -> tuple[np.ndarray, ...]:
         time = (self.t * self.dt / self.episode_seconds)[:, None]
-        return (self.target - self.site_xpos[:, self.ee], self.target_vel, time)
+        return (self.target - self.ee_xpos, self.target_vel, time)
 
     def update(self, tip: np.ndarray, sensors: np.ndarray | None) -> StepOutcome:
         self._move(np.arange(self.n))
         d = row_norm(tip - self.target)
-        surface = np.maximum(d - self.target_radius, 0.0)
+        surface = np.maximum(d - self.target_radius, self.zeros)
         inside = d < self.target_radius
         return StepOutcome(inside.astype(float), surface, surface, inside)
 

@@ -30,6 +30,7 @@ from envs.tasks.base import (
     Marker,
     StepOutcome,
     TaskSim,
+    as_slice,
     row_norm,
 )
 
@@ -191,7 +192,7 @@ class TypingSim(TaskSim):
             "ee": self.ee,
             "arm_qpos": self.arm_qpos,
             "arm_dofs": self.arm_dofs,
-            "act_cols": np.arange(len(self.muscles) // self.hands),
+            "act_cols": slice(0, len(self.muscles) // self.hands),
             "shoulder": self.shoulder,
             "frame_sign": self.frame_sign,
         }
@@ -203,9 +204,9 @@ class TypingSim(TaskSim):
             nact = len(self.muscles) // 2
             left = {
                 "ee": m.site(self.left["end_effector"]).id,
-                "arm_qpos": np.array([m.joint(j).qposadr[0] for j in self.left["joints"]]),
-                "arm_dofs": np.array([m.joint(j).dofadr[0] for j in self.left["joints"]]),
-                "act_cols": np.arange(nact, 2 * nact),
+                "arm_qpos": as_slice([m.joint(j).qposadr[0] for j in self.left["joints"]]),
+                "arm_dofs": as_slice([m.joint(j).dofadr[0] for j in self.left["joints"]]),
+                "act_cols": slice(nact, 2 * nact),
                 "shoulder": np.reshape(self.left["shoulder"], (1, 3)),
                 "frame_sign": np.array([[1.0, -1.0, 1.0]]),  # mirrored: y flips
             }
@@ -265,6 +266,7 @@ class TypingSim(TaskSim):
         if self.hands == 2:  # observe and drive the hand that types this key (n = 1)
             for name, value in self.hand_info[self.active[i]].items():
                 setattr(self, name, value)
+            self.bind_observed_arm()
 
     def _target_point(self) -> np.ndarray:
         sites = self.key_top[self.target]
@@ -276,14 +278,14 @@ class TypingSim(TaskSim):
 
     def task_observation(self) -> tuple[np.ndarray, ...]:
         idx = np.arange(self.n)
-        tips = self.site_xpos[:, self.ee]
+        tips = self.ee_xpos
         depth = self._depths()
         target_depth = depth[idx, self.target]
         others = depth.copy()
         others[idx, self.target] = 0.0
         if self.hands == 2:  # the idle hand's resting key is not the active hand's concern
             others *= self._nearer_to_active_hand()
-        time = (self.trial_t / self.trial_steps_max)[:, None]
+        time = self.trial_progress()
         return (
             (self._target_point() - tips) * (self.frame_sign * OFFSET_SCALE),
             target_depth[:, None],

@@ -216,6 +216,19 @@ def test_user_model_errors(tmp_path):
         envs.make("pointing", model={"xml": str(xml), "end_effector": "tip"})
 
 
+def test_user_model_with_a_ball_joint_is_refused_clearly(tmp_path):
+    # the observation reads the arm's joints as one block of qpos (an angle per joint)
+    xml = tmp_path / "ball.xml"
+    xml.write_text(
+        "<mujoco><worldbody><body><joint name='shoulder' type='ball'/><geom size='0.05'/>"
+        "<body pos='0 0 -0.3'><joint name='elbow' type='hinge'/><geom size='0.04'/>"
+        "<site name='tip'/></body></body></worldbody>"
+        "<actuator><muscle joint='elbow' lengthrange='-1 1'/></actuator></mujoco>"
+    )
+    with pytest.raises(EnvConfigError, match="qpos are not one contiguous block.*hinge or slide"):
+        envs.make("pointing", model={"xml": str(xml), "end_effector": "tip"})
+
+
 def test_user_model_runs(tmp_path):
     from importlib.resources import files
 
