@@ -74,6 +74,8 @@ def user_model(xml: str | Path, end_effector: str, **extra: Any) -> ArmModel:
         )
     try:
         spec = mujoco.MjSpec.from_file(str(path))
+        for k, joint in enumerate(spec.joints):  # the tasks find the arm's joints by name
+            joint.name = joint.name or f"unnamed_joint_{k}"
         compiled = spec.compile()
     except Exception as exc:  # mujoco raises ValueError with the XML error
         raise EnvConfigError(f"model xml {str(path)!r} does not compile: {exc}") from exc

@@ -216,6 +216,21 @@ def test_user_model_errors(tmp_path):
         envs.make("pointing", model={"xml": str(xml), "end_effector": "tip"})
 
 
+def test_user_model_with_unnamed_joints_runs(tmp_path):
+    xml = tmp_path / "unnamed.xml"
+    xml.write_text(
+        "<mujoco><worldbody><site name='origin' pos='0.05 0 0.1'/><body>"
+        "<joint type='hinge' axis='0 1 0'/><geom type='capsule' fromto='0 0 0 0 0 -0.3' size='0.03'/>"
+        "<site name='insertion' pos='0.05 0 -0.05'/><site name='tip' pos='0 0 -0.3'/>"
+        "</body></worldbody><tendon><spatial name='flexor'><site site='origin'/>"
+        "<site site='insertion'/></spatial></tendon>"
+        "<actuator><muscle tendon='flexor' lengthrange='0.05 0.3'/></actuator></mujoco>"
+    )
+    env = envs.make("pointing", model={"xml": str(xml), "end_effector": "tip"})
+    _, infos = rollout(env, 5)
+    assert len(infos) == 5
+
+
 def test_user_model_with_a_ball_joint_is_refused_clearly(tmp_path):
     # the observation reads the arm's joints as one block of qpos (an angle per joint)
     xml = tmp_path / "ball.xml"
