@@ -147,6 +147,9 @@ class TaskSim:
         self.ctrl, self.qacc = b.bind("ctrl"), b.bind("qacc")
         self.site_xpos, self.tau = b.bind("site_xpos"), b.bind("qfrc_actuator")
         self.sensordata = b.bind("sensordata") if m.nsensordata else None
+        # counters of MuJoCo's bad qpos, qvel and qacc warnings (a view, cleared by reset)
+        unstable = [mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQACC]
+        self.unstable_warnings = b.warning[:, int(unstable[0]) : int(unstable[1]) + 1, 1]
         self.effort = Effort(reward.effort_model, n, m.nv, self.dt, np.array(work, dtype=int))
         self.weights = reward.weights()
         self.signed_weights = reward.signed_weights()
@@ -323,15 +326,18 @@ class TaskSim:
         if diverged:
             info["physics_error"] = (
                 f"physics diverged in {self.name} at step {self.t[i]} (joint velocity not "
-                "finite or above 1000 rad/s)"
+                "finite or above 1000 rad/s, or a state MuJoCo found unstable and reset)"
             )
 
     def _diverged(self) -> np.ndarray:
-        """Whether each simulation's joint velocities are non-finite or above 1000 rad/s."""
-        qvel = self.qvel.ravel()
-        if qvel @ qvel < MAX_QVEL**2:  # the usual case, one check for all (False for NaN)
+        """Whether each simulation's joint velocities are non-finite or above 1000 rad/s, or
+        MuJoCo reset it for a bad position, velocity or acceleration (it warns and restarts the
+        simulation from the model's initial state)."""
+        reset = self.unstable_warnings
+        # the usual case in one check for all simulations (False for NaN)
+        if np.vdot(self.qvel, self.qvel) < MAX_QVEL**2 and not reset.any():
             return self.none_diverged
-        return ~(np.abs(self.qvel).max(axis=1) < MAX_QVEL)
+        return ~(np.abs(self.qvel).max(axis=1) < MAX_QVEL) | reset.any(axis=1)
 
     def observation(self) -> np.ndarray:
         """Proprioception of the observed arm (joint angles, velocities, accelerations, muscle

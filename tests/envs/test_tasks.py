@@ -7,6 +7,7 @@ import envs
 from envs.errors import EnvConfigError
 from envs.rewards import DISTANCE_KINDS, EFFORT_MODELS, RewardConfig
 from envs.tasks.base import path_diagnostics
+from envs.vector import BatchedVecEnv
 
 TASKS = ["pointing", "tracking", "choice_reaction", "typing", "remote_control"]
 TRIAL_TASKS = ["pointing", "tracking", "choice_reaction"]  # 10 trials of 4 s (tracking: none)
@@ -220,7 +221,8 @@ def test_user_model_with_unnamed_joints_runs(tmp_path):
     xml = tmp_path / "unnamed.xml"
     xml.write_text(
         "<mujoco><worldbody><site name='origin' pos='0.05 0 0.1'/><body>"
-        "<joint type='hinge' axis='0 1 0'/><geom type='capsule' fromto='0 0 0 0 0 -0.3' size='0.03'/>"
+        "<joint type='hinge' axis='0 1 0'/>"
+        "<geom type='capsule' fromto='0 0 0 0 0 -0.3' size='0.03'/>"
         "<site name='insertion' pos='0.05 0 -0.05'/><site name='tip' pos='0 0 -0.3'/>"
         "</body></worldbody><tendon><spatial name='flexor'><site site='origin'/>"
         "<site site='insertion'/></spatial></tendon>"
@@ -251,3 +253,23 @@ def test_user_model_runs(tmp_path):
     env = envs.make("tracking", model={"xml": str(xml), "end_effector": "fingertip"})
     _, infos = rollout(env, 10)
     assert len(infos) == 10
+
+
+@pytest.mark.parametrize("speed", [2e3, 5e3])  # above our limit; so fast that MuJoCo resets
+def test_a_diverging_simulation_ends_its_episode_with_a_physics_error(speed):
+    env = envs.make("pointing")
+    env.reset(seed=0)
+    env.sim.qvel[0, 0] = speed
+    _, _, terminated, truncated, info = env.step(np.zeros(env.action_space.shape))
+    assert truncated and not terminated
+    assert "physics diverged in pointing at step 1" in info["physics_error"]
+    env.reset()
+    _, _, terminated, truncated, info = env.step(np.zeros(env.action_space.shape))
+    assert not (terminated or truncated) and "physics_error" not in info
+
+    vec = BatchedVecEnv("pointing", 3, seed=0)
+    vec.reset()
+    vec.sim.qvel[1, 0] = speed
+    _, _, dones, infos = vec.step(np.zeros((3, vec.action_space.shape[0])))
+    assert dones.tolist() == [False, True, False]
+    assert ["physics_error" in info for info in infos] == [False, True, False]
