@@ -335,7 +335,7 @@ class TaskSim:
         simulation from the model's initial state)."""
         reset = self.unstable_warnings
         # the usual case in one check for all simulations (False for NaN)
-        if np.vdot(self.qvel, self.qvel) < MAX_QVEL**2 and not reset.any():
+        if np.vdot(self.qvel, self.qvel) < MAX_QVEL**2 and not np.count_nonzero(reset):
             return self.none_diverged
         return ~(np.abs(self.qvel).max(axis=1) < MAX_QVEL) | reset.any(axis=1)
 
