@@ -227,7 +227,7 @@ class TaskSim:
                     self.qpos[i, arm_qpos] = self.arm.start_qpos
         self.batch.forward(ids)
         self.effort.reset(ids, self.qacc, self.tau)
-        tip = self.site_xpos[:, self.ee]
+        tip = self.ee_xpos
         for i in ids:
             self._reset_bookkeeping(i, tip[i])
             self.reset_task(i)

@@ -305,7 +305,7 @@ class TypingSim(TaskSim):
         """(1, keys): keys whose top is nearer to the active fingertip than to the idle one."""
         tops = self.site_xpos[0, self.key_top]
         idle = self.hand_info[1 - self.active[0]]["ee"]
-        near_active = row_norm(tops - self.site_xpos[0, self.ee])
+        near_active = row_norm(tops - self.ee_xpos[0])
         near_idle = row_norm(tops - self.site_xpos[0, idle])
         return (near_active <= near_idle)[None, :]
 
