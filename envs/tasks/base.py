@@ -7,6 +7,10 @@ and diagnostics. A task subclass adds its objects to the scene and implements `r
 (`HCIEnv`) is a `TaskSim` with n = 1 and the batched VecEnv (`envs.vector`) one with n > 1, so
 both run the same task code; the single env composes the reward and the info in Python numbers
 (`step_one`), which is faster for one simulation and tested to agree step for step.
+
+On arrays of a few numbers a numpy call costs far more than its arithmetic, and operands of
+mixed dtypes or a new result array add to that cost: per-step operations use operands of one
+dtype (step counters are floats) and the observation is written in place into one buffer.
 """
 
 from __future__ import annotations
@@ -98,7 +102,7 @@ class TaskSim:
     episode_seconds: ClassVar[float] = 10.0  # hard limit of an episode
     n_trials: ClassVar[int] = 0  # 0: the episode is one continuous trial (tracking)
     trial_seconds: ClassVar[float] = 4.0
-    task_obs_dim: ClassVar[int] = 0
+    task_obs_parts: ClassVar[tuple[int, ...]] = ()  # widths of the task's observation parts
     substep_sensors: ClassVar[bool] = False  # True: `update` receives per-substep sensordata
     render_mode: ClassVar[str | None] = None
 
@@ -156,11 +160,11 @@ class TaskSim:
         self.signed_weight_values = tuple(self.signed_weights.tolist())  # for step_one
         self.episode_steps = int(round(self.episode_seconds / self.dt))
         self.trial_steps_max = int(round(self.trial_seconds / self.dt))
-        self.trial_limit = np.full(n, self.trial_steps_max)  # the same, as a per-step operand
+        self.trial_limit = np.full(n, float(self.trial_steps_max))  # the same, as an operand
         self.rngs = [np.random.default_rng(None if seed is None else seed + i) for i in range(n)]
         nact = len(self.muscles)
         nq, nv = len(joints), len(joints)
-        self.obs_dim = 2 * nq + 2 * nv + m.na + 3 + self.task_obs_dim
+        self.obs_dim = 2 * nq + 2 * nv + m.na + 3 + sum(self.task_obs_parts)
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, (self.obs_dim,), np.float32)
         self.action_space = gym.spaces.Box(0.0, 1.0, (nact,), np.float32)
         # operands of the per-step numpy calls as arrays of the operands' shape: numpy's cost
@@ -180,10 +184,9 @@ class TaskSim:
     def new_trial(self, i: int) -> None:
         """Start the next trial of simulation i (trial tasks)."""
 
-    def task_observation(self) -> tuple[np.ndarray, ...]:
-        """The task's own observation: (n, k) parts, task_obs_dim columns in all, appended to
-        the proprioception (one concatenation for both)."""
-        return ()
+    def task_observation(self, parts: tuple[np.ndarray, ...]) -> None:
+        """Write the task's own observation into `parts`, views of the observation after the
+        proprioception: one per width in `task_obs_parts`, (n, k), or (n,) for a width of 1."""
 
     def update(self, tip: np.ndarray, sensors: np.ndarray | None) -> StepOutcome:
         """Advance the task after a control step; call `self.end_trial` for finished trials."""
@@ -215,6 +218,17 @@ class TaskSim:
                     "declare the arm's joints and muscles together"
                 )
             setattr(self, name, view)
+        self._bind_observation()
+
+    def _bind_observation(self) -> None:
+        """The observation buffer and views of its parts, which `observation` writes in place."""
+        nq, nv = self.obs_qpos.shape[1], self.obs_qvel.shape[1]
+        widths = (nq, nq, nv, nv, self.obs_act.shape[1], 3, *self.task_obs_parts)
+        self.obs_buffer = np.zeros((self.n, sum(widths)))
+        ends = np.cumsum(widths).tolist()
+        parts = [self.obs_buffer[:, end - w : end] for w, end in zip(widths, ends)]
+        task_parts = [part[:, 0] if part.shape[1] == 1 else part for part in parts[6:]]
+        self.proprioception_parts, self.task_obs_views = parts[:6], tuple(task_parts)
 
     # ---------------------------------------------------------------- the control loop
     def reset(self, ids: np.ndarray | list[int] | None = None) -> np.ndarray:
@@ -325,7 +339,7 @@ class TaskSim:
         info["episode_diagnostics"] = self.episode_diagnostics(i)
         if diverged:
             info["physics_error"] = (
-                f"physics diverged in {self.name} at step {self.t[i]} (joint velocity not "
+                f"physics diverged in {self.name} at step {int(self.t[i])} (joint velocity not "
                 "finite or above 1000 rad/s, or a state MuJoCo found unstable and reset)"
             )
 
@@ -343,19 +357,19 @@ class TaskSim:
         """Proprioception of the observed arm (joint angles, velocities, accelerations, muscle
         activations, end effector position relative to the shoulder) followed by the task's
         observation."""
-        qpos = self.obs_qpos
-        tip = self.ee_xpos - self.shoulder
+        sin, cos, qvel, qacc, act, tip = self.proprioception_parts
         qvel_scale, qacc_scale, qacc_low, qacc_high = self.obs_scales
-        parts = (
-            np.sin(qpos),
-            np.cos(qpos),
-            self.obs_qvel * qvel_scale,
-            np.minimum(np.maximum(self.obs_qacc * qacc_scale, qacc_low), qacc_high),
-            self.obs_act,
-            tip * self.frame_sign,
-            *self.task_observation(),
-        )
-        return np.concatenate(parts, axis=1, dtype=np.float32)
+        np.sin(self.obs_qpos, out=sin)
+        np.cos(self.obs_qpos, out=cos)
+        np.multiply(self.obs_qvel, qvel_scale, out=qvel)
+        np.multiply(self.obs_qacc, qacc_scale, out=qacc)
+        np.maximum(qacc, qacc_low, out=qacc)
+        np.minimum(qacc, qacc_high, out=qacc)
+        act[...] = self.obs_act
+        np.subtract(self.ee_xpos, self.shoulder, out=tip)
+        np.multiply(tip, self.frame_sign, out=tip)
+        self.task_observation(self.task_obs_views)
+        return self.obs_buffer.astype(np.float32)
 
     def _infos(self, weighted: np.ndarray, raw: np.ndarray) -> list[dict]:
         b, d, e = TERM_NAMES
@@ -389,9 +403,10 @@ class TaskSim:
     # ------------------------------------------------------------- trials and metrics
     def _init_bookkeeping(self) -> None:
         n = self.n
-        self.t = np.zeros(n, dtype=int)
-        self.one_step = np.ones(n, dtype=int)
-        self.trial_t = np.zeros(n, dtype=int)
+        # step counters: whole numbers as floats, the dtype of the operands they meet
+        self.t = np.zeros(n)
+        self.one_step = np.ones(n)
+        self.trial_t = np.zeros(n)
         self.trial_index = np.zeros(n, dtype=int)
         self.finished = np.zeros(n, dtype=bool)  # the task ended the episode
         self.terminal = np.zeros(n, dtype=bool)  # ...in a true terminal state (not time-out)
@@ -420,13 +435,9 @@ class TaskSim:
         self.surface_sum += out.surface_distance
         self.inside_steps += out.inside
         # the path is kept for the episode's movement diagnostics (computed once, at its end)
-        t = np.minimum(self.t, self.episode_steps)
+        t = np.minimum(self.t, self.episode_steps).astype(int)
         self.tip_history[self.all_ids, t] = tip
         self.inside_history[self.all_ids, t] = out.inside
-
-    def trial_progress(self) -> np.ndarray:
-        """The time in the current trial as a fraction of the trial's limit, (n, 1)."""
-        return (self.trial_t / self.trial_limit)[:, None]
 
     def note_approach(self, surface_over_radius: np.ndarray, inside: np.ndarray) -> None:
         """Track the closest approach of the current trial (relative to the target's size)."""

@@ -11,6 +11,7 @@ from envs.models import moving_root
 from envs.tasks.base import HCIEnv, Marker, StepOutcome, TaskSim, row_norm
 
 COLOURS = ("red", "green", "blue", "yellow")
+ONE_HOT = np.eye(len(COLOURS))  # row k: the observation of colour k
 RGBA = ([0.9, 0.2, 0.2, 1], [0.2, 0.8, 0.3, 1], [0.2, 0.3, 0.9, 1], [0.9, 0.85, 0.2, 1])
 PER_BUTTON = 5  # sensor values per button: tip found, tip force (3), any arm contact found
 BUTTON_HALF = (0.01, 0.035, 0.035)  # depth, width, height (m)
@@ -29,7 +30,9 @@ class ChoiceReactionSim(TaskSim):
     n_trials = 10
     trial_seconds = 4.0
     episode_seconds = 40.0
-    task_obs_dim = 4 + 12 + 1 + 4
+    # the colour shown (one-hot), button faces - fingertip, time in trial / limit, the
+    # fingertip's force on each button / the window's top
+    task_obs_parts = (4, 12, 1, 4)
     substep_sensors = True
 
     def __init__(
@@ -100,12 +103,13 @@ class ChoiceReactionSim(TaskSim):
         self.colour[i] = choices[rng.integers(len(choices))]
         self.counts[i] = 0.0
 
-    def task_observation(self) -> tuple[np.ndarray, ...]:
-        tip = self.ee_xpos
-        onehot = np.eye(4)[self.colour]
-        rel = (self.button_face[None, :, :] - tip[:, None, :]).reshape(self.n, 12)
-        time = self.trial_progress()
-        return (onehot, rel, time, self.tip_force / self.force_window[1])
+    def task_observation(self, parts: tuple[np.ndarray, ...]) -> None:
+        colour, buttons, time, force = parts
+        colour[...] = ONE_HOT[self.colour]
+        faces = self.button_face[None, :, :] - self.ee_xpos[:, None, :]
+        buttons[...] = faces.reshape(self.n, 12)
+        np.divide(self.trial_t, self.trial_limit, out=time)
+        np.divide(self.tip_force, self.force_window[1], out=force)
 
     def update(self, tip: np.ndarray, sensors: np.ndarray | None) -> StepOutcome:
         assert sensors is not None

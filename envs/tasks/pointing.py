@@ -21,7 +21,8 @@ class PointingSim(TaskSim):
     n_trials = 10
     trial_seconds = 4.0
     episode_seconds = 40.0
-    task_obs_dim = 6
+    # target - fingertip, target radius, dwell so far / dwell needed, time in trial / limit
+    task_obs_parts = (3, 1, 1, 1)
 
     def __init__(
         self,
@@ -35,10 +36,10 @@ class PointingSim(TaskSim):
         self.radius_range = tuple(radius_range)
         self.target = np.zeros((n, 3))
         self.radius = np.full(n, 0.1)
-        self.dwell = np.zeros(n, dtype=int)
+        self.dwell = np.zeros(n)  # consecutive steps inside (a step counter, see TaskSim)
         super().__init__(n, **kwargs)
         self.dwell_steps = max(1, int(round(dwell_seconds / self.dt)))
-        self.dwell_limit = np.full(n, self.dwell_steps)  # the same, as a per-step operand
+        self.dwell_limit = np.full(n, float(self.dwell_steps))  # the same, as an operand
 
     def new_trial(self, i: int) -> None:
         rng = self.rngs[i]
@@ -46,20 +47,19 @@ class PointingSim(TaskSim):
         self.radius[i] = rng.uniform(*self.radius_range)
         self.dwell[i] = 0
 
-    def task_observation(self) -> tuple[np.ndarray, ...]:
-        return (
-            self.target - self.ee_xpos,
-            self.radius[:, None],
-            (self.dwell / self.dwell_limit)[:, None],
-            self.trial_progress(),
-        )
+    def task_observation(self, parts: tuple[np.ndarray, ...]) -> None:
+        offset, radius, dwell, time = parts
+        np.subtract(self.target, self.ee_xpos, out=offset)
+        radius[:] = self.radius
+        np.divide(self.dwell, self.dwell_limit, out=dwell)
+        np.divide(self.trial_t, self.trial_limit, out=time)
 
     def update(self, tip: np.ndarray, sensors: np.ndarray | None) -> StepOutcome:
         d = row_norm(tip - self.target)
         surface = np.maximum(d - self.radius, self.zeros)
         inside = d < self.radius
         self.note_approach(surface / self.radius, inside)
-        self.dwell = (self.dwell + self.one_step) * inside  # consecutive steps inside
+        self.dwell = (self.dwell + self.one_step) * inside
         success = self.dwell >= self.dwell_limit
         timeout = self.trial_t >= self.trial_limit
         ended = success | timeout

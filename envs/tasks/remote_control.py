@@ -31,7 +31,8 @@ class RemoteControlSim(TaskSim):
     name = "remote_control"
     main_metric = "success_rate"
     episode_seconds = 10.0
-    task_obs_dim = 8
+    # knob - fingertip, tilt, tilt velocity, goal - car, car velocity, time in episode / length
+    task_obs_parts = (3, 1, 1, 1, 1, 1)
 
     def __init__(
         self,
@@ -142,18 +143,14 @@ class RemoteControlSim(TaskSim):
         """Joystick tilt in [-1, 1] (knob to the user's left positive)."""
         return np.clip(self.qpos[:, self.tilt_qpos] / self.max_tilt, -1.0, 1.0)
 
-    def task_observation(self) -> tuple[np.ndarray, ...]:
-        tip = self.ee_xpos
-        knob = self.site_xpos[:, self.knob]
-        time = (self.t * self.dt / self.episode_seconds)[:, None]
-        return (
-            knob - tip,
-            self.tilt()[:, None],
-            self.qvel[:, self.tilt_dof][:, None] * 0.1,
-            (self.goal - self.car)[:, None],
-            self.car_vel[:, None],
-            time,
-        )
+    def task_observation(self, parts: tuple[np.ndarray, ...]) -> None:
+        knob, tilt, tilt_velocity, goal, car_velocity, time = parts
+        np.subtract(self.site_xpos[:, self.knob], self.ee_xpos, out=knob)
+        tilt[:] = self.tilt()
+        tilt_velocity[:] = self.qvel[:, self.tilt_dof] * 0.1
+        np.subtract(self.goal, self.car, out=goal)
+        car_velocity[:] = self.car_vel
+        time[:] = self.t * self.dt / self.episode_seconds
 
     def update(self, tip: np.ndarray, sensors: np.ndarray | None) -> StepOutcome:
         # the car follows the knob: tilted left (+y) it drives left, right it drives right

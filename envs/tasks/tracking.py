@@ -17,7 +17,7 @@ class TrackingSim(TaskSim):
     name = "tracking"
     main_metric = "time_inside"
     episode_seconds = 10.0
-    task_obs_dim = 7
+    task_obs_parts = (3, 3, 1)  # target - fingertip, target velocity, time in episode / length
 
     def __init__(
         self,
@@ -51,9 +51,11 @@ class TrackingSim(TaskSim):
         self.target[ids] = self.arm.workspace_center + amp * np.sin(angle).sum(axis=2)
         self.target_vel[ids] = amp * (w * np.cos(angle)).sum(axis=2)
 
-    def task_observation(self) -> tuple[np.ndarray, ...]:
-        time = (self.t * self.dt / self.episode_seconds)[:, None]
-        return (self.target - self.ee_xpos, self.target_vel, time)
+    def task_observation(self, parts: tuple[np.ndarray, ...]) -> None:
+        offset, velocity, time = parts
+        np.subtract(self.target, self.ee_xpos, out=offset)
+        velocity[...] = self.target_vel
+        time[:] = self.t * self.dt / self.episode_seconds
 
     def update(self, tip: np.ndarray, sensors: np.ndarray | None) -> StepOutcome:
         self._move(np.arange(self.n))

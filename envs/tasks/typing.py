@@ -59,7 +59,8 @@ class TypingSim(TaskSim):
     n_trials = 1
     trial_seconds = 3.0
     episode_seconds = 3.0
-    task_obs_dim = 6
+    # target key point - fingertip (scaled), target key depth, deepest other key, time in trial
+    task_obs_parts = (3, 1, 1, 1)
 
     def __init__(
         self,
@@ -276,22 +277,19 @@ class TypingSim(TaskSim):
     def _depths(self) -> np.ndarray:
         return np.clip(-self.qpos[:, self.key_qpos] / self.travel, 0.0, 1.0)
 
-    def task_observation(self) -> tuple[np.ndarray, ...]:
+    def task_observation(self, parts: tuple[np.ndarray, ...]) -> None:
+        offset, target_key, other_keys, time = parts
         idx = np.arange(self.n)
-        tips = self.ee_xpos
         depth = self._depths()
-        target_depth = depth[idx, self.target]
         others = depth.copy()
         others[idx, self.target] = 0.0
         if self.hands == 2:  # the idle hand's resting key is not the active hand's concern
             others *= self._nearer_to_active_hand()
-        time = self.trial_progress()
-        return (
-            (self._target_point() - tips) * (self.frame_sign * OFFSET_SCALE),
-            target_depth[:, None],
-            others.max(axis=1)[:, None],
-            time,
-        )
+        to_target = self._target_point() - self.ee_xpos
+        np.multiply(to_target, self.frame_sign * OFFSET_SCALE, out=offset)
+        target_key[:] = depth[idx, self.target]
+        other_keys[:] = others.max(axis=1)
+        np.divide(self.trial_t, self.trial_limit, out=time)
 
     def _advance(self, actions: np.ndarray) -> Advance:
         if self.hands == 1:
