@@ -273,7 +273,7 @@ class TaskSim:
                     info["reward_terms"][name] = sign * weight * float(extra_raw[i])
                     info["reward_raw"][name] = float(extra_raw[i])
                     info["reward_weights"] = weights
-        for i in done.nonzero()[0]:
+        for i in done.nonzero()[0].tolist():
             self._add_episode_end(i, infos[i], bool(diverged[i]))
         return reward, terminated, truncated, infos
 

@@ -135,7 +135,7 @@ class ChoiceReactionSim(TaskSim):
         self.note_approach(d / BUTTON_HALF[1], touched)
         timeout = self.trial_t >= self.trial_limit
         ended = success | timeout
-        for i in ended.nonzero()[0]:
+        for i in ended.nonzero()[0].tolist():
             wrong_n, side_n, touch_n, peak = self.counts[i]
             self.end_trial(
                 i,

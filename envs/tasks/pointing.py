@@ -63,7 +63,7 @@ class PointingSim(TaskSim):
         success = self.dwell >= self.dwell_limit
         timeout = self.trial_t >= self.trial_limit
         ended = success | timeout
-        for i in ended.nonzero()[0]:
+        for i in ended.nonzero()[0].tolist():
             self.end_trial(i, bool(success[i]), radius=float(self.radius[i]))
         return StepOutcome(success.astype(float), surface, surface, inside)
 

@@ -322,7 +322,7 @@ class TypingSim(TaskSim):
         inside = d < 0.6 * self.pitch
         self.note_approach(np.maximum(d / self.pitch - 0.5, 0.0), inside)
         timeout = self.trial_t >= self.trial_limit
-        for i in np.flatnonzero(events.any(axis=1) | timeout):
+        for i in (events.any(axis=1) | timeout).nonzero()[0].tolist():
             hit = np.flatnonzero(events[i])
             self.typed[i].extend(KEYS[k] for k in hit)
             if success[i] or hit.size or timeout[i]:
