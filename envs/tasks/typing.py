@@ -196,20 +196,24 @@ class TypingSim(TaskSim):
             "act_cols": slice(0, len(self.muscles) // self.hands),
             "shoulder": self.shoulder,
             "frame_sign": self.frame_sign,
+            "offset_scale": self.frame_sign * OFFSET_SCALE,
         }
         self.hand_info = [right]
+        self.offset_scale = right["offset_scale"]  # the observed hand's (see new_trial)
         right_keys = self._right_hand_keys()
         self.own_keys = np.flatnonzero(right_keys)
         self.key_hand = np.zeros(len(KEYS), dtype=int)
         if self.hands == 2:
             nact = len(self.muscles) // 2
+            mirrored = np.array([[1.0, -1.0, 1.0]])  # the left arm is observed mirrored: y flips
             left = {
                 "ee": m.site(self.left["end_effector"]).id,
                 "arm_qpos": as_slice([m.joint(j).qposadr[0] for j in self.left["joints"]]),
                 "arm_dofs": as_slice([m.joint(j).dofadr[0] for j in self.left["joints"]]),
                 "act_cols": slice(nact, 2 * nact),
                 "shoulder": np.reshape(self.left["shoulder"], (1, 3)),
-                "frame_sign": np.array([[1.0, -1.0, 1.0]]),  # mirrored: y flips
+                "frame_sign": mirrored,
+                "offset_scale": mirrored * OFFSET_SCALE,
             }
             self.hand_info.append(left)
             self.start_pose_qpos.append(left["arm_qpos"])
@@ -286,7 +290,7 @@ class TypingSim(TaskSim):
         if self.hands == 2:  # the idle hand's resting key is not the active hand's concern
             others *= self._nearer_to_active_hand()
         to_target = self._target_point() - self.ee_xpos
-        np.multiply(to_target, self.frame_sign * OFFSET_SCALE, out=offset)
+        np.multiply(to_target, self.offset_scale, out=offset)
         target_key[:] = depth[idx, self.target]
         other_keys[:] = others.max(axis=1)
         np.divide(self.trial_t, self.trial_limit, out=time)
