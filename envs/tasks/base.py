@@ -218,6 +218,7 @@ class TaskSim:
                     "declare the arm's joints and muscles together"
                 )
             setattr(self, name, view)
+        self.mirrored = bool(np.any(self.frame_sign < 0))
         self._bind_observation()
 
     def _bind_observation(self) -> None:
@@ -367,7 +368,8 @@ class TaskSim:
         np.minimum(qacc, qacc_high, out=qacc)
         act[...] = self.obs_act
         np.subtract(self.ee_xpos, self.shoulder, out=tip)
-        np.multiply(tip, self.frame_sign, out=tip)
+        if self.mirrored:
+            np.multiply(tip, self.frame_sign, out=tip)
         self.task_observation(self.task_obs_views)
         return self.obs_buffer.astype(np.float32)
 
