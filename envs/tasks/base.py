@@ -218,7 +218,7 @@ class TaskSim:
                     "declare the arm's joints and muscles together"
                 )
             setattr(self, name, view)
-        self.mirrored = bool(np.any(self.frame_sign < 0))
+        self.mirrored = bool(np.any(self.frame_sign < 0))  # its fingertip is observed flipped
         self._bind_observation()
 
     def _bind_observation(self) -> None:

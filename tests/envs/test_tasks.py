@@ -62,6 +62,18 @@ def test_same_seed_same_episode(task):
     assert not np.array_equal(a, c)
 
 
+@pytest.mark.parametrize("task", TASKS)
+def test_observations_fit_the_space_and_are_not_overwritten(task):
+    env = envs.make(task)
+    first, _ = env.reset(seed=0)
+    kept = first.copy()
+    obs, *_ = env.step(np.full(env.action_space.shape, 0.5))
+    assert first.dtype == obs.dtype == np.float32
+    assert first.shape == obs.shape == env.observation_space.shape
+    np.testing.assert_array_equal(first, kept)  # the step wrote its observation elsewhere
+    assert not np.array_equal(obs, first)
+
+
 @pytest.mark.parametrize("task", TRIAL_TASKS)
 def test_episode_end_reports_metrics_and_diagnostics(task):
     env = envs.make(task)

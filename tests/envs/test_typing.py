@@ -126,10 +126,12 @@ def test_the_mirrored_hand_moves_as_the_mirror_image_of_the_right_hand(model, re
 def test_two_hands_type_a_phrase_key_by_key():
     env = envs.make("typing", hands=2, phrase=True)
     env.sim.next_phrase = "qp"
-    env.reset(seed=0)
+    obs, _ = env.reset(seed=0)
     assert env.sim.active[0] == 1  # q: the left hand
-    push(env, "q", 6.0, steps=3)
+    assert obs.shape == env.observation_space.shape
+    obs = push(env, "q", 6.0, steps=3)[-1][0]
     assert env.sim.active[0] == 0  # p: the right hand
+    assert obs.shape == env.observation_space.shape
     push(env, "x", 6.0, steps=3)  # under the resting left hand: not typed
     push(env, "m", 6.0, steps=3)  # near the right hand: a typing error
     *_, (_, _, terminated, truncated, info) = push(env, "p", 6.0, steps=3)
