@@ -162,16 +162,15 @@ class TaskSim:
         self.trial_steps_max = int(round(self.trial_seconds / self.dt))
         self.trial_limit = np.full(n, float(self.trial_steps_max))  # the same, as an operand
         self.rngs = [np.random.default_rng(None if seed is None else seed + i) for i in range(n)]
-        nact = len(self.muscles)
-        nq, nv = len(joints), len(joints)
-        self.obs_dim = 2 * nq + 2 * nv + m.na + 3 + sum(self.task_obs_parts)
-        self.observation_space = gym.spaces.Box(-np.inf, np.inf, (self.obs_dim,), np.float32)
-        self.action_space = gym.spaces.Box(0.0, 1.0, (nact,), np.float32)
+        nact, nv = len(self.muscles), len(joints)
         # operands of the per-step numpy calls as arrays of the operands' shape: numpy's cost
         # per call on a few numbers is lowest without Python scalars or broadcasting
         self.no_excitation, self.full_excitation = np.zeros((n, nact)), np.ones((n, nact))
         self.obs_scales = tuple(np.full((n, nv), v) for v in (QVEL_SCALE, QACC_SCALE, -10.0, 10.0))
         self.bind_observed_arm()
+        self.obs_dim = self.obs_buffer.shape[1]
+        self.observation_space = gym.spaces.Box(-np.inf, np.inf, (self.obs_dim,), np.float32)
+        self.action_space = gym.spaces.Box(0.0, 1.0, (nact,), np.float32)
         self._init_bookkeeping()
 
     # ----------------------------------------------------------------- task hooks
