@@ -1,76 +1,107 @@
-"""How fast PPO learns the core tasks on the compact arm: distance (exponential) + bonus.
+"""How fast PPO learns the core tasks on a model: distance (exponential) + bonus.
 
-    python benchmarks/learn_core_tasks.py [--json] [--seeds 3] [--tasks pointing,...]
+    python benchmarks/learn_core_tasks.py [--model arm|mobl26] [--tasks pointing ...]
+        [--seed K | --seeds 3] [--json]
 
-Per seed: PPO (16 batched envs x 256 steps, batch 256, 10 epochs, [64, 64]) on one core, a
-deterministic evaluation as in the paper (5 episodes, fixed seed) every `--eval-every` steps.
-steps_to_90 / wall_s_to_90: first evaluation with success >= 90% (training wall time, without
-the evaluations); final_success: the evaluation after two more rounds. Tracking reports the
-final time inside and mean distance to the target surface. Seeds run in parallel, one per core.
+Per seed: PPO (16 batched envs x 256 steps, batch 256, 10 epochs; the model's defaults from
+`sweeper.trial.ppo_defaults`) on one core, a deterministic evaluation as in the paper (5
+episodes, fixed seed) every `--eval-every` steps. steps_to_90 / wall_s_to_90: first evaluation
+with success >= 90% (training wall time, without the evaluations); final_success: the
+evaluation after two more rounds. Tracking reports the final time inside and mean distance to
+the target surface. Seeds run in parallel, one per core.
+
+Each finished (task, seed) is merged into `benchmarks/results/learn_core_tasks[_MODEL].json`;
+a run in progress checkpoints after every evaluation under `runs/bench/` and continues from
+there when started again (hours-long mobl26 runs fit around interruptions).
 """
 
 from __future__ import annotations
 
 import argparse
+import fcntl
 import json
 import os
 import statistics
 import time
 from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
+ROOT = Path(__file__).resolve().parent
+STATE = ROOT.parent / "runs" / "bench"
 BONUS = {"pointing": 8.0, "choice_reaction": 8.0, "tracking": 0.5}
-BUDGET = {"pointing": 1_500_000, "choice_reaction": 10_000_000, "tracking": 1_000_000}
+BUDGET = {
+    "arm": {"pointing": 1_500_000, "choice_reaction": 10_000_000, "tracking": 1_000_000},
+    "mobl26": {"pointing": 5_000_000, "choice_reaction": 10_000_000, "tracking": 5_000_000},
+}
+EVAL_EVERY = {"arm": 50_000, "mobl26": 100_000}
 
 
-def evaluate(model, task: str, reward) -> dict:
+def results_path(model: str) -> Path:
+    suffix = "" if model == "arm" else f"_{model}"
+    return ROOT / "results" / f"learn_core_tasks{suffix}.json"
+
+
+def evaluate(model, task: str, reward, arm: str) -> dict:
     """The paper's protocol (5 episodes, fixed seed, deterministic), as the sweeper runs it."""
     import envs
     from sweeper.trial import evaluate as evaluate_policy
 
-    return evaluate_policy(model, envs.make(task, reward=reward), 5, 12345)["metrics"]
+    return evaluate_policy(model, envs.make(task, model=arm, reward=reward), 5, 12345)["metrics"]
 
 
-def run_seed(task: str, seed: int, eval_every: int) -> dict:
+def run_seed(arm: str, task: str, seed: int, eval_every: int) -> dict:
     import torch
     from stable_baselines3 import PPO
 
     from envs.rewards import RewardConfig
     from envs.vector import BatchedVecEnv
-    from sweeper.trial import PPO_DEFAULTS
+    from sweeper.trial import ppo_defaults
 
     torch.set_num_threads(1)
     reward = RewardConfig(
         bonus_weight=BONUS[task], distance_kind="exponential", distance_weight=1.0
     )
-    venv = BatchedVecEnv(task, 16, reward=reward, seed=seed * 1000)
-    model = PPO("MlpPolicy", venv, seed=seed, verbose=0, **PPO_DEFAULTS)
-    train_s, curve, reached, extra = 0.0, [], None, 0
-    while model.num_timesteps < BUDGET[task]:
+    venv = BatchedVecEnv(task, 16, model=arm, reward=reward, seed=seed * 1000)
+    state = STATE / f"{arm}_{task}_{seed}"
+    if (state / "model.zip").exists():  # continue an interrupted run
+        model = PPO.load(state / "model.zip", env=venv, device="cpu")
+        progress = json.loads((state / "progress.json").read_text())
+        print(f"{arm} {task} seed {seed}: continuing at {model.num_timesteps}", flush=True)
+    else:
+        model = PPO("MlpPolicy", venv, seed=seed, verbose=0, **ppo_defaults(arm))
+        progress = {"train_s": 0.0, "curve": [], "reached": None, "extra": 0}
+    budget = BUDGET.get(arm, BUDGET["mobl26"])[task]
+    while model.num_timesteps < budget:
         start = time.perf_counter()
         model.learn(eval_every, reset_num_timesteps=False)
-        train_s += time.perf_counter() - start
-        metrics = evaluate(model, task, reward)
-        curve.append((model.num_timesteps, metrics))
-        if task == "tracking":
-            continue
-        if reached is None and metrics["success_rate"] >= 0.9:
-            reached = (model.num_timesteps, train_s)
-        elif reached is not None:
-            extra += 1
-            if extra >= 2:
-                break
-    final = curve[-1][1]
+        progress["train_s"] += time.perf_counter() - start
+        metrics = evaluate(model, task, reward, arm)
+        progress["curve"].append([model.num_timesteps, metrics[main_metric(task)]])
+        print(f"{arm} {task} seed {seed}: {progress['curve'][-1]}", flush=True)
+        if task != "tracking":
+            if progress["reached"] is None and metrics["success_rate"] >= 0.9:
+                progress["reached"] = [model.num_timesteps, progress["train_s"]]
+            elif progress["reached"] is not None:
+                progress["extra"] += 1
+        progress["final"] = metrics
+        state.mkdir(parents=True, exist_ok=True)
+        model.save(state / "model.zip")
+        (state / "progress.json").write_text(json.dumps(progress))
+        if progress["extra"] >= 2:
+            break
+    final, reached = progress["final"], progress["reached"]
+    common = {"seed": seed, "steps": model.num_timesteps, "curve": progress["curve"]}
     if task == "tracking":
         return {
-            "seed": seed,
+            **common,
             "time_inside": final["time_inside"],
             "mean_distance": final["mean_distance"],
-            "steps": model.num_timesteps,
+            "wall_s": round(progress["train_s"], 1),
         }
     return {
-        "seed": seed,
+        **common,
         "steps_to_90": reached[0] if reached else None,
         "wall_s_to_90": round(reached[1], 1) if reached else None,
         "final_success": final["success_rate"],
@@ -78,45 +109,72 @@ def run_seed(task: str, seed: int, eval_every: int) -> dict:
     }
 
 
+def main_metric(task: str) -> str:
+    return "time_inside" if task == "tracking" else "success_rate"
+
+
 def median_or_none(values: list) -> float | None:
     values = [v for v in values if v is not None]
     return statistics.median(values) if values else None
 
 
+def merge(path: Path, task: str, runs: list[dict]) -> dict:
+    """Add runs to the stored results (a seed run again replaces its earlier run); runs of
+    other invocations beside this one merge under a lock."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path.with_suffix(".lock"), "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        return _merge_locked(path, task, runs)
+
+
+def _merge_locked(path: Path, task: str, runs: list[dict]) -> dict:
+    out = json.loads(path.read_text()) if path.exists() else {}
+    by_seed = {r["seed"]: r for r in out.get(task, {}).get("runs", [])}
+    by_seed.update({r["seed"]: r for r in runs})
+    task_runs = [by_seed[s] for s in sorted(by_seed)]
+    out[task] = {"runs": task_runs}
+    if task != "tracking":
+        out[task]["median_steps_to_90"] = median_or_none([r["steps_to_90"] for r in task_runs])
+        out[task]["median_wall_s_to_90"] = median_or_none([r["wall_s_to_90"] for r in task_runs])
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(json.dumps(out) + "\n")
+    os.replace(tmp, path)
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", action="store_true")
-    parser.add_argument("--seeds", type=int, default=3)
-    parser.add_argument("--tasks", default="pointing,choice_reaction,tracking")
-    parser.add_argument("--eval-every", type=int, default=50_000)
+    parser.add_argument("--model", default="arm")
+    parser.add_argument("--tasks", nargs="+", default=["pointing", "choice_reaction", "tracking"])
+    parser.add_argument("--seeds", type=int, default=3, help="seeds 0..N-1")
+    parser.add_argument("--seed", type=int, action="append", help="only these seeds")
+    parser.add_argument("--eval-every", type=int)
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     args = parser.parse_args()
-    tasks = args.tasks.split(",")
-    jobs = [(t, s) for t in tasks for s in range(args.seeds)]
-    with ProcessPoolExecutor(args.workers) as pool:
-        runs = list(pool.map(run_seed, *zip(*jobs), [args.eval_every] * len(jobs)))
+    tasks = [t for arg in args.tasks for t in arg.split(",")]
+    seeds = args.seed if args.seed is not None else list(range(args.seeds))
+    eval_every = args.eval_every or EVAL_EVERY.get(args.model, EVAL_EVERY["mobl26"])
+    jobs = [(t, s) for t in tasks for s in seeds]
+    path = results_path(args.model)
     out: dict = {}
-    for task in tasks:
-        task_runs = [r for (t, _), r in zip(jobs, runs) if t == task]
-        if task == "tracking":
-            out[task] = {"runs": task_runs}
-        else:
-            out[task] = {
-                "runs": task_runs,
-                "median_steps_to_90": median_or_none([r["steps_to_90"] for r in task_runs]),
-                "median_wall_s_to_90": median_or_none([r["wall_s_to_90"] for r in task_runs]),
-            }
+    with ProcessPoolExecutor(args.workers) as pool:
+        futures = {
+            job: pool.submit(run_seed, args.model, job[0], job[1], eval_every) for job in jobs
+        }
+        for (task, _), future in futures.items():  # merged as each finishes, in job order
+            out = merge(path, task, [future.result()])
     if args.json:
-        print(json.dumps(out))
+        print(json.dumps({t: out[t] for t in tasks}))
         return
-    for task, result in out.items():
+    for task in tasks:
         print(task)
-        for r in result["runs"]:
-            print("  ", r)
-        if "median_steps_to_90" in result:
+        for r in out[task]["runs"]:
+            print("  ", {k: v for k, v in r.items() if k != "curve"})
+        if "median_steps_to_90" in out[task]:
             print(
-                f"   median steps to 90%: {result['median_steps_to_90']}, "
-                f"median wall s: {result['median_wall_s_to_90']}"
+                f"   median steps to 90%: {out[task]['median_steps_to_90']}, "
+                f"median wall s: {out[task]['median_wall_s_to_90']}"
             )
 
 

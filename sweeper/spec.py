@@ -25,7 +25,7 @@ from envs.rewards import DISTANCE_KINDS, EFFORT_MODELS
 from sweeper.errors import SpecError
 
 BUILTIN_TASKS = ("pointing", "tracking", "choice_reaction", "typing", "remote_control")
-BUILTIN_MODELS = ("arm", "mobl26")
+BUILTIN_MODELS = ("arm", "mobl26", "mobl26_reference")
 MAIN_METRIC = {
     "pointing": "success_rate",
     "tracking": "time_inside",

@@ -40,6 +40,19 @@ PPO_DEFAULTS = {
     "learning_rate": 3e-4,
     "policy_kwargs": {"net_arch": [64, 64]},
 }
+# per-model changes to PPO_DEFAULTS (train.hyperparameters override both): 26 muscles start
+# with less exploration noise than SB3's std 1 on excitations in [0, 1] (which co-contracts
+# every muscle at random) and get a wider network
+MODEL_PPO_DEFAULTS: dict[str, dict[str, Any]] = {
+    "mobl26": {"policy_kwargs": {"net_arch": [128, 128], "log_std_init": -1.0}},
+}
+MODEL_PPO_DEFAULTS["mobl26_reference"] = MODEL_PPO_DEFAULTS["mobl26"]
+
+
+def ppo_defaults(model: Any) -> dict[str, Any]:
+    """PPO's default hyperparameters for a model (a built-in name, or anything else)."""
+    key = model if isinstance(model, str) else None
+    return {**PPO_DEFAULTS, **MODEL_PPO_DEFAULTS.get(key, {})}
 CHECKPOINT = "checkpoint.zip"
 CURVE = "curve.json"
 ATTEMPTS = "attempts.json"
@@ -265,7 +278,7 @@ class TrialRunner:
             if (self.dir / CURVE).exists():
                 self.curve = json.loads((self.dir / CURVE).read_text())
         else:
-            kwargs = dict(PPO_DEFAULTS) if spec.train.algorithm == "PPO" else {}
+            kwargs = ppo_defaults(spec.model) if spec.train.algorithm == "PPO" else {}
             kwargs.update(spec.train.hyperparameters)
             model = algorithm(
                 "MlpPolicy",

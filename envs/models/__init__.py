@@ -56,13 +56,17 @@ def _arm() -> ArmModel:
     )
 
 
-def _mobl26() -> ArmModel:
+def _mobl26(fast: bool = True) -> ArmModel:
     from envs.models.mobl import build_mobl26
 
-    return build_mobl26()
+    return build_mobl26(fast)
 
 
-BUILTIN: dict[str, Callable[[], ArmModel]] = {"arm": _arm, "mobl26": _mobl26}
+BUILTIN: dict[str, Callable[[], ArmModel]] = {
+    "arm": _arm,
+    "mobl26": _mobl26,
+    "mobl26_reference": lambda: _mobl26(fast=False),
+}
 
 
 def user_model(xml: str | Path, end_effector: str, **extra: Any) -> ArmModel:
