@@ -1,13 +1,15 @@
 """Env throughput on one core: raw physics, single env, batched VecEnv (16 envs), PPO training.
 
-    python benchmarks/env_throughput.py [--json] [--models arm,mobl26] [--seconds 5]
+    python benchmarks/env_throughput.py [--json] [--models arm,mobl26,mobl26_reference]
+        [--seconds 5]
 
 physics = raw mj_step per second divided by the frame skip (env-step equivalents, the limit);
 env = the gymnasium env; vec = BatchedVecEnv with 16 envs; ppo = PPO (16 envs x 256 steps,
-batch 256, 10 epochs, [64, 64]) learning, torch on one thread. All measured in one run:
+batch 256, 10 epochs, the model's default network) learning, torch on one thread. All measured in one run:
 physics, env and vec take turns in ROUNDS short windows each and report their best window, so
 that a burst of load from elsewhere on the machine slows one window, not the comparison; PPO
-reports its best of ROUNDS / 2 chunks of 8,192 steps.
+reports its best of ROUNDS / 2 chunks of 8,192 steps. With both MoBL-26 models, the JSON adds
+`mobl26_ppo_over_reference_physics`: PPO on the fast model over the reference's physics rate.
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ import torch
 import envs
 from envs.errors import EnvConfigError
 from envs.vector import BatchedVecEnv
+from sweeper.trial import ppo_defaults
 
 TASK = "pointing"
 ROUNDS = 10  # measurement windows of physics, env and vec, taking turns
@@ -83,16 +86,7 @@ def measure(model: str, seconds: float) -> dict:
     from stable_baselines3 import PPO
 
     torch.set_num_threads(1)
-    ppo = PPO(
-        "MlpPolicy",
-        vec,
-        n_steps=256,
-        batch_size=256,
-        n_epochs=10,
-        policy_kwargs={"net_arch": [64, 64]},
-        seed=0,
-        verbose=0,
-    )
+    ppo = PPO("MlpPolicy", vec, seed=0, verbose=0, **ppo_defaults(model))
     ppo.learn(4096)
     ppo_rate = 0.0
     for _ in range(ROUNDS // 2):  # the best of several chunks of two rollouts and updates
@@ -111,7 +105,7 @@ def measure(model: str, seconds: float) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", action="store_true", help="print one JSON line")
-    parser.add_argument("--models", default="arm,mobl26")
+    parser.add_argument("--models", default="arm,mobl26,mobl26_reference")
     parser.add_argument("--seconds", type=float, default=5.0)
     args = parser.parse_args()
     rows = []
@@ -120,17 +114,28 @@ def main() -> None:
             rows.append(measure(model, args.seconds))
         except EnvConfigError as exc:
             print(f"# skipped {model}: {exc}")
+    out: dict = {"models": rows}
+    by_name = {r["model"]: r for r in rows}
+    if {"mobl26", "mobl26_reference"} <= set(by_name):
+        out["mobl26_ppo_over_reference_physics"] = round(
+            by_name["mobl26"]["ppo_steps_per_s"]
+            / by_name["mobl26_reference"]["physics_steps_per_s"],
+            2,
+        )
     if args.json:
-        print(json.dumps({"models": rows}))
+        print(json.dumps(out))
         return
+    if "mobl26_ppo_over_reference_physics" in out:
+        print(f"PPO on mobl26 / physics of mobl26_reference: "
+              f"{out['mobl26_ppo_over_reference_physics']}")
     print(
-        f"{'model':8} {'physics/s':>10} {'env/s':>8} {'vec16/s':>8} {'ppo/s':>8}  "
+        f"{'model':16} {'physics/s':>10} {'env/s':>8} {'vec16/s':>8} {'ppo/s':>8}  "
         "env/physics  vec/physics"
     )
     for r in rows:
         p = r["physics_steps_per_s"]
         print(
-            f"{r['model']:8} {p:>10} {r['env_steps_per_s']:>8} {r['vec_steps_per_s']:>8} "
+            f"{r['model']:16} {p:>10} {r['env_steps_per_s']:>8} {r['vec_steps_per_s']:>8} "
             f"{r['ppo_steps_per_s']:>8}  {r['env_steps_per_s'] / p:>10.0%}  "
             f"{r['vec_steps_per_s'] / p:>10.0%}"
         )

@@ -1,0 +1,93 @@
+"""The fast MoBL-26 (`mobl26`) against myo-sim's settings (`mobl26_reference`)."""
+
+import warnings
+
+import mujoco
+import numpy as np
+import pytest
+import torch
+from stable_baselines3 import PPO
+
+import envs
+from envs.models import load_model
+from envs.rewards import RewardConfig
+from envs.vector import BatchedVecEnv
+from sweeper.trial import evaluate, ppo_defaults
+
+pytestmark = pytest.mark.usefixtures("mobl26_available")
+
+
+def compiled(name: str) -> mujoco.MjModel:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return load_model(name).spec.compile()
+
+
+def fingertip_path(model: mujoco.MjModel, excitations: np.ndarray) -> np.ndarray:
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    substeps = int(round(0.05 / model.opt.timestep))
+    path = []
+    for u in excitations:
+        data.ctrl[:] = u
+        mujoco.mj_step(model, data, nstep=substeps)
+        path.append(data.site("IFtip_r").xpos.copy())
+    return np.array(path)
+
+
+def test_fast_model_has_the_options_it_claims():
+    fast, reference = compiled("mobl26"), compiled("mobl26_reference")
+    assert (fast.nq, fast.nv, fast.nu, fast.ntendon, fast.nwrap, fast.neq) == (
+        reference.nq, reference.nv, reference.nu, reference.ntendon, reference.nwrap,
+        reference.neq,
+    )
+    assert fast.nsite < reference.nsite / 5  # only the sites tendons pass, and the fingertip
+    assert fast.nbody < reference.nbody / 2  # jointless bodies fused
+    assert not fast.geom_contype.any() and not fast.geom_conaffinity.any()
+    assert fast.npair == reference.npair > 0  # the arm-thorax contacts stay
+    assert (fast.opt.iterations, reference.opt.iterations) == (5, 100)
+    assert fast.opt.timestep == reference.opt.timestep
+    for body in ("clavicle_r", "humerus_r", "radius_r"):  # the moving arm weighs the same
+        np.testing.assert_allclose(fast.body(body).subtreemass, reference.body(body).subtreemass)
+
+
+def test_fast_model_stays_as_close_to_the_converged_motion_as_the_reference():
+    excitations = np.random.default_rng(3).random((20, 26))  # 1 s
+    reference_model = compiled("mobl26_reference")
+    fast = fingertip_path(compiled("mobl26"), excitations)
+    reference = fingertip_path(reference_model, excitations)
+    reference_model.opt.timestep = 0.25e-3
+    converged = fingertip_path(reference_model, excitations)
+
+    def rms(path):
+        return float(np.sqrt(np.mean(np.sum((path - converged) ** 2, axis=1))))
+
+    assert rms(reference) < 0.05  # the converged path is a path of the same arm
+    assert rms(fast) <= 1.1 * rms(reference) + 1e-3
+
+
+@pytest.mark.parametrize("task", ["pointing", "typing"])
+def test_reference_model_runs_tasks(task):
+    kwargs = {"hands": 2} if task == "typing" else {}
+    env = envs.make(task, model="mobl26_reference", **kwargs)
+    env.reset(seed=0)
+    for _ in range(5):
+        _, reward, *_ = env.step(env.action_space.sample())
+    assert np.isfinite(reward)
+
+
+@pytest.mark.slow
+def test_ppo_improves_pointing_on_mobl26():
+    torch.set_num_threads(1)
+    reward = RewardConfig(bonus_weight=8, distance_weight=1)
+    venv = BatchedVecEnv("pointing", 16, model="mobl26", reward=reward, seed=0)
+    model = PPO("MlpPolicy", venv, seed=0, verbose=0, **ppo_defaults("mobl26"))
+
+    def mean_distance():
+        env = envs.make("pointing", model="mobl26", reward=reward)
+        return evaluate(model, env, episodes=2, seed=12345)["metrics"]["mean_distance"]
+
+    before = mean_distance()
+    model.learn(100_000)
+    after = mean_distance()
+    assert after < 0.7 * before, f"mean distance to targets {before:.3f} m -> {after:.3f} m"
