@@ -5,11 +5,12 @@
 
 physics = raw mj_step per second divided by the frame skip (env-step equivalents, the limit);
 env = the gymnasium env; vec = BatchedVecEnv with 16 envs; ppo = PPO (16 envs x 256 steps,
-batch 256, 10 epochs, the model's default network) learning, torch on one thread. All measured in one run:
-physics, env and vec take turns in ROUNDS short windows each and report their best window, so
-that a burst of load from elsewhere on the machine slows one window, not the comparison; PPO
-reports its best of ROUNDS / 2 chunks of 8,192 steps. With both MoBL-26 models, the JSON adds
-`mobl26_ppo_over_reference_physics`: PPO on the fast model over the reference's physics rate.
+batch 256, 10 epochs, the model's default network) learning, torch on one thread. All measured
+in one run: physics, env and vec take turns in ROUNDS short windows each and report their best
+window, so that a burst of load from elsewhere on the machine slows one window, not the
+comparison; PPO reports its best of ROUNDS / 2 chunks of 8,192 steps. With both MoBL-26 models,
+the JSON adds `mobl26_ppo_over_reference_physics`: PPO on the fast model over the reference's
+physics rate.
 """
 
 from __future__ import annotations

@@ -112,7 +112,8 @@ def fidelity(model: mujoco.MjModel, sequences, converged) -> dict[str, float]:
     return {
         "fingertip_rms_mm": round(1000 * rms(tips, converged[0]), 2),
         "fingertip_max_mm": round(1000 * float(error.max()), 2),
-        "joint_rms_deg": round(float(np.degrees(np.sqrt(np.mean((angles - converged[1]) ** 2)))), 3),
+        "joint_rms_deg": round(float(np.degrees(rms(angles[..., None], converged[1][..., None]))),
+                               3),
     }
 
 

@@ -161,7 +161,7 @@ def make_fast(spec: mujoco.MjSpec, options: tuple[str, ...] = FAST_OPTIONS) -> m
 
 
 def build_mobl26(fast: bool = True) -> ArmModel:  # noqa: F821 (import cycle)
-    """The fast MoBL-26 (`fast=True`, model "mobl26") or myo-sim's settings ("mobl26_reference")."""
+    """The fast MoBL-26 (model "mobl26"), or with fast=False myo-sim's own settings."""
     from envs.models import ArmModel
 
     spec = reduce_to_mobl26(_load_myoarm())
