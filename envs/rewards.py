@@ -20,14 +20,33 @@ from envs.errors import EnvConfigError, unknown_name
 DISTANCE_KINDS = ("absolute", "squared", "exponential")
 EFFORT_MODELS = ("zero", "dc", "ctc", "jac", "ejk")
 
-# Coefficients of the effort models, from the paper's authors' setup (see FACTS.md), scaled to
-# the units below so that w_effort = 1 changes behaviour without freezing the arm.
-DC_C1 = 0.1477
-JAC_C1, JAC_C2 = 0.0198, 6.67e-5  # ||u||^2, ||qacc||^2 (rad/s^2)
-CTC_C1, CTC_C2 = 0.649, 0.0177  # ||u||^2, ||change of joint torque per control step||^2 (N m)
+# EJK's mix of its parts, from the paper's authors' setup (see FACTS.md)
 EJK_C1, EJK_C2, EJK_C3, EJK_SCALE = 1.0, 8.0, 1.0, 0.8
 EJK_JERK_UNIT = 1e4  # rad/s^3: jerk is reported in units of 10^4 rad/s^3
 EJK_WORK_UNIT = 100.0  # W: mechanical power in units of 100 W
+
+
+@dataclass(frozen=True)
+class EffortCoefficients:
+    """The c_i of the effort models for one arm model. The defaults are the paper's authors'
+    values for their MoBL-class arm; `envs.calibration` derives a model's own so that a weight
+    means what it meant there. Each multiplies one raw part (EJK's scale its part before the
+    authors' mix)."""
+
+    dc_u: float = 0.1477  # ||u||^2
+    jac_u: float = 0.0198  # ||u||^2
+    jac_qacc: float = 6.67e-5  # ||qacc||^2 (rad/s^2)
+    ctc_u: float = 0.649  # ||u||^2
+    ctc_dtau: float = 0.0177  # ||change of joint torque per control step||^2 (N m)
+    ejk_energy: float = 1.0  # mean(u)
+    ejk_jerk: float = 1.0  # ||change of qacc|| / dt in 10^4 rad/s^3
+    ejk_work: float = 1.0  # sum |tau * qvel| of shoulder and elbow, in 100 W
+
+    def to_dict(self) -> dict[str, float]:
+        return asdict(self)
+
+
+AUTHORS_EFFORT = EffortCoefficients()
 
 
 @dataclass(frozen=True)
@@ -99,10 +118,26 @@ class Effort:
     components are the unweighted parts of the model.
     """
 
-    def __init__(self, model: str, n: int, nv: int, dt: float, work_dofs: np.ndarray) -> None:
+    def __init__(
+        self,
+        model: str,
+        n: int,
+        nv: int,
+        dt: float,
+        work_dofs: np.ndarray,
+        coefficients: EffortCoefficients = AUTHORS_EFFORT,
+    ) -> None:
         if model not in EFFORT_MODELS:
             raise unknown_name("effort_model", model, EFFORT_MODELS)
         self.model = model
+        self.coefficients = c = coefficients
+        self.c = {  # the coefficients each model applies, looked up once
+            "dc": (c.dc_u,),
+            "jac": (c.jac_u, c.jac_qacc),
+            "ctc": (c.ctc_u, c.ctc_dtau),
+            "ejk": (c.ejk_energy, c.ejk_jerk, c.ejk_work),
+            "zero": (),
+        }[model]
         self.dt = dt
         self.work_dofs = work_dofs
         self.prev_qacc = np.zeros((n, nv))
@@ -117,25 +152,28 @@ class Effort:
         self, u: np.ndarray, qacc: np.ndarray, qvel: np.ndarray, tau: np.ndarray
     ) -> np.ndarray:
         """f_effort for this control step; updates the kept history (by copy)."""
-        m = self.model
+        m, c = self.model, self.c
         if m == "zero":
             value = np.zeros(len(u))
         elif m == "dc":
-            value = DC_C1 * np.sum(u * u, axis=1)
+            value = c[0] * np.sum(u * u, axis=1)
         elif m == "jac":
-            value = JAC_C1 * np.sum(u * u, axis=1) + JAC_C2 * np.sum(qacc * qacc, axis=1)
+            value = c[0] * np.sum(u * u, axis=1) + c[1] * np.sum(qacc * qacc, axis=1)
         elif m == "ctc":
             dtau = tau - self.prev_tau
-            value = CTC_C1 * np.sum(u * u, axis=1) + CTC_C2 * np.sum(dtau * dtau, axis=1)
+            value = c[0] * np.sum(u * u, axis=1) + c[1] * np.sum(dtau * dtau, axis=1)
         else:  # ejk
-            value = ejk(u, qacc, self.prev_qacc, qvel, tau, self.dt, self.work_dofs)
+            energy, jerk, work = ejk_parts(u, qacc, self.prev_qacc, qvel, tau, self.dt,
+                                           self.work_dofs)
+            total = EJK_C1 * c[0] * energy + EJK_C2 * c[1] * jerk + EJK_C3 * c[2] * work
+            value = EJK_SCALE * total / (EJK_C1 + EJK_C2 + EJK_C3)
         if m in ("ctc", "ejk"):  # the models that use the previous step
             self.prev_qacc[:] = qacc
             self.prev_tau[:] = tau
         return value
 
 
-def ejk(
+def ejk_parts(
     u: np.ndarray,
     qacc: np.ndarray,
     prev_qacc: np.ndarray,
@@ -143,17 +181,14 @@ def ejk(
     tau: np.ndarray,
     dt: float,
     work_dofs: np.ndarray,
-) -> np.ndarray:
-    """EJK: (c1 mean(u) + c2 jerk + c3 work) / (c1 + c2 + c3), scaled.
-
-    jerk = ||qacc_t - qacc_{t-1}|| / dt, work = sum |tau * qvel| over shoulder and elbow joints
-    (joint torques, not muscle controls: the second bug of the original code).
-    """
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """EJK's parts (energy, jerk, work): mean(u); ||qacc_t - qacc_{t-1}|| / dt in 10^4 rad/s^3;
+    sum |tau * qvel| over shoulder and elbow joints in 100 W (joint torques, not muscle controls:
+    the second bug of the original code). EJK = 0.8 (c1 energy + c2 jerk + c3 work) / sum(c)."""
     energy = np.mean(u, axis=1)
     jerk = np.linalg.norm(qacc - prev_qacc, axis=1) / dt / EJK_JERK_UNIT
     work = np.sum(np.abs(tau[:, work_dofs] * qvel[:, work_dofs]), axis=1) / EJK_WORK_UNIT
-    total = EJK_C1 * energy + EJK_C2 * jerk + EJK_C3 * work
-    return EJK_SCALE * total / (EJK_C1 + EJK_C2 + EJK_C3)
+    return energy, jerk, work
 
 
 TERM_NAMES = ("bonus", "distance", "effort")

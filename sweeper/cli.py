@@ -71,6 +71,21 @@ def validate(file: str) -> None:
         _fail(exc)
     for k, v in info.items():
         console.print(f"{k:12} {v}", highlight=False)
+    coefficients = effort_coefficients(spec.model)
+    console.print(f"{'effort c_i':12} {coefficients}", highlight=False, soft_wrap=True)
+
+
+def effort_coefficients(model: Any) -> str:
+    """The effort coefficients the trials of this model will use, as validate shows them."""
+    from envs.models import load_model
+    from envs.rewards import AUTHORS_EFFORT
+
+    try:
+        own = load_model(model).effort
+    except Exception as exc:  # the model is checked again, with its error, when trials run
+        return f"unknown (the model does not load: {exc})"
+    values = ", ".join(f"{k}={v:.4g}" for k, v in (own or AUTHORS_EFFORT).to_dict().items())
+    return values + ("" if own else " (the authors' MoBL values: this model is not calibrated)")
 
 
 @app.command()

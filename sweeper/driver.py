@@ -190,6 +190,7 @@ class Driver:
                 "metrics",
                 "diagnostics",
                 "applied_weights",
+                "effort_coefficients",
                 "steps",
                 "wall_s",
                 "cpu_s",

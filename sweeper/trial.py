@@ -328,6 +328,7 @@ class TrialRunner:
             "metrics": final["metrics"],
             "diagnostics": final["diagnostics"],
             "applied_weights": final["applied_weights"],
+            "effort_coefficients": self.eval_env.unwrapped.sim.effort.coefficients.to_dict(),
             "curve": self.curve,
             "steps": int(model.num_timesteps),
             "resumed_from": self.start_steps,

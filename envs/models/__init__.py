@@ -16,6 +16,7 @@ import mujoco
 import numpy as np
 
 from envs.errors import EnvConfigError, unknown_name
+from envs.rewards import AUTHORS_EFFORT, EffortCoefficients
 
 HERE = Path(__file__).parent
 
@@ -34,10 +35,16 @@ class ArmModel:
     work_joints: tuple[str, ...] = field(default_factory=tuple)  # shoulder/elbow joints for EJK
     side: str = "right"
     midline_y: float | None = None  # the body's mirror plane y = midline_y (two-hand tasks)
+    # the effort models' c_i calibrated for this arm (envs.calibration); None: the authors'
+    effort: EffortCoefficients | None = None
 
     @property
     def workspace_center(self) -> np.ndarray:
         return (self.workspace_low + self.workspace_high) / 2
+
+
+# the compact arm's effort coefficients from `benchmarks/calibrate_effort.py --model arm`
+ARM_EFFORT = AUTHORS_EFFORT
 
 
 def _arm() -> ArmModel:
@@ -53,6 +60,7 @@ def _arm() -> ArmModel:
         start_qpos=np.zeros(3),
         work_joints=("shoulder_flex", "shoulder_abd", "elbow_flex"),
         midline_y=0.17,  # the torso's centre
+        effort=ARM_EFFORT,
     )
 
 

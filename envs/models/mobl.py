@@ -20,6 +20,7 @@ import mujoco
 import numpy as np
 
 from envs.errors import EnvConfigError
+from envs.rewards import AUTHORS_EFFORT
 
 MOBL26_MUSCLES = (
     "DELT1",
@@ -184,4 +185,5 @@ def build_mobl26(fast: bool = True) -> ArmModel:  # noqa: F821 (import cycle)
         workspace_high=shoulder + np.array([0.75, 0.2, 0.27]) * length,
         work_joints=MOBL_DOF[:4],
         midline_y=midline_y,
+        effort=AUTHORS_EFFORT,  # the authors' coefficients are for this model family
     )

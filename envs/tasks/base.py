@@ -15,6 +15,7 @@ dtype (step counters are floats) and the observation is written in place into on
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
@@ -25,7 +26,15 @@ import numpy as np
 
 from envs.errors import EnvConfigError
 from envs.models import ArmModel, load_model, muscle_actuators
-from envs.rewards import TERM_NAMES, Effort, RewardConfig, compose, distance_term
+from envs.rewards import (
+    AUTHORS_EFFORT,
+    TERM_NAMES,
+    Effort,
+    EffortCoefficients,
+    RewardConfig,
+    compose,
+    distance_term,
+)
 
 CONTROL_HZ = 20.0
 FINGERTIP_BIT = 4  # contact bit of objects that only the end effector touches (key caps)
@@ -154,7 +163,9 @@ class TaskSim:
         # counters of MuJoCo's bad qpos, qvel and qacc warnings (a view, cleared by reset)
         unstable = [mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQACC]
         self.unstable_warnings = b.warning[:, int(unstable[0]) : int(unstable[1]) + 1, 1]
-        self.effort = Effort(reward.effort_model, n, m.nv, self.dt, np.array(work, dtype=int))
+        self.effort = Effort(
+            reward.effort_model, n, m.nv, self.dt, np.array(work, dtype=int), self._effort_c()
+        )
         self.weights = reward.weights()
         self.signed_weights = reward.signed_weights()
         self.signed_weight_values = tuple(self.signed_weights.tolist())  # for step_one
@@ -229,6 +240,20 @@ class TaskSim:
         parts = [self.obs_buffer[:, end - w : end] for w, end in zip(widths, ends)]
         task_parts = [part[:, 0] if part.shape[1] == 1 else part for part in parts[6:]]
         self.proprioception_parts, self.task_obs_views = parts[:6], tuple(task_parts)
+
+    def _effort_c(self) -> EffortCoefficients:
+        """The arm's effort coefficients; the authors' MoBL values, with a warning, for a model
+        that has not been calibrated."""
+        if self.arm.effort is not None:
+            return self.arm.effort
+        if self.reward_config.effort_model != "zero":
+            warnings.warn(
+                f"model {self.arm.name!r} has no calibrated effort coefficients; using the "
+                "paper's authors' values for a MoBL-class arm (calibrate it with "
+                "benchmarks/calibrate_effort.py, then give the model effort=...)",
+                stacklevel=3,
+            )
+        return AUTHORS_EFFORT
 
     # ---------------------------------------------------------------- the control loop
     def reset(self, ids: np.ndarray | list[int] | None = None) -> np.ndarray:

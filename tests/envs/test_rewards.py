@@ -3,16 +3,15 @@ import pytest
 
 from envs.errors import EnvConfigError
 from envs.rewards import (
-    CTC_C1,
-    CTC_C2,
-    DC_C1,
-    JAC_C1,
-    JAC_C2,
+    AUTHORS_EFFORT,
     Effort,
+    EffortCoefficients,
     RewardConfig,
     compose,
     distance_term,
 )
+
+C = AUTHORS_EFFORT
 
 
 def test_distance_formulas_on_known_values():
@@ -33,15 +32,24 @@ def test_dc_jac_ctc_on_hand_made_state():
     qacc = np.array([[10.0, 0.0, 0.0]])
     qvel = np.zeros((1, 3))
     tau = np.array([[2.0, 0.0, 0.0]])
-    assert _effort("dc").step(u, qacc, qvel, tau)[0] == pytest.approx(DC_C1 * 0.5)
+    assert _effort("dc").step(u, qacc, qvel, tau)[0] == pytest.approx(C.dc_u * 0.5)
     assert _effort("jac").step(u, qacc, qvel, tau)[0] == pytest.approx(
-        JAC_C1 * 0.5 + JAC_C2 * 100.0
+        C.jac_u * 0.5 + C.jac_qacc * 100.0
     )
     ctc = _effort("ctc")
     ctc.reset(np.array([0]), np.zeros((1, 3)), np.zeros((1, 3)))
-    assert ctc.step(u, qacc, qvel, tau)[0] == pytest.approx(CTC_C1 * 0.5 + CTC_C2 * 4.0)
+    assert ctc.step(u, qacc, qvel, tau)[0] == pytest.approx(C.ctc_u * 0.5 + C.ctc_dtau * 4.0)
     # torque unchanged on the next step: only the control part remains
-    assert ctc.step(u, qacc, qvel, tau)[0] == pytest.approx(CTC_C1 * 0.5)
+    assert ctc.step(u, qacc, qvel, tau)[0] == pytest.approx(C.ctc_u * 0.5)
+
+
+def test_a_model_s_own_coefficients_scale_its_effort():
+    u, qacc, qvel, tau = np.full((1, 3), 0.5), np.ones((1, 3)), np.zeros((1, 3)), np.ones((1, 3))
+    light = EffortCoefficients(dc_u=C.dc_u / 10, jac_u=C.jac_u / 10, jac_qacc=C.jac_qacc / 10)
+    for model in ("dc", "jac"):
+        base = _effort(model).step(u, qacc, qvel, tau)[0]
+        own = Effort(model, 1, 3, 0.05, np.arange(3), light).step(u, qacc, qvel, tau)[0]
+        assert own == pytest.approx(base / 10)
 
 
 def test_ejk_jerk_nonzero_when_acceleration_changes_and_history_is_a_copy():

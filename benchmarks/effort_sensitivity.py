@@ -1,0 +1,133 @@
+"""The paper's effort sensitivity on choice reaction: success per effort model and weight.
+
+    python benchmarks/effort_sensitivity.py [--model arm] [--seeds 2] [--steps 500000]
+        [--efforts dc,ctc,jac,ejk] [--weights 0.5,2,10,20] [--workers 2] [--json]
+
+Each (effort model, weight, seed) trains PPO on choice reaction (bonus 8 + exponential
+distance 1 + the effort term, the model's own effort coefficients) for `--steps` and evaluates
+it as the paper does (5 deterministic episodes, fixed seed). Finished runs are kept in
+`benchmarks/results/effort_sensitivity_runs.json` and skipped when the benchmark is started
+again, so a long run continues where it stopped. Prints one line per model:
+`{"model": ..., "task": "choice_reaction", "success": {"dc": {"0.5": s, ...}, ...}}`, s the
+mean success rate over the seeds (per seed under "runs"), and writes those lines to
+`benchmarks/results/effort_sensitivity.json`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import fcntl
+import json
+import os
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+RESULTS = Path(__file__).resolve().parent / "results"
+RUNS = RESULTS / "effort_sensitivity_runs.json"
+TASK = "choice_reaction"
+
+
+def run_one(model: str, effort: str, weight: float, seed: int, steps: int) -> dict:
+    import torch
+    from stable_baselines3 import PPO
+
+    import envs
+    from envs.rewards import RewardConfig
+    from envs.vector import BatchedVecEnv
+    from sweeper.trial import evaluate, ppo_defaults
+
+    torch.set_num_threads(1)
+    reward = RewardConfig(
+        bonus_weight=8.0, distance_weight=1.0, effort_model=effort, effort_weight=weight
+    )
+    venv = BatchedVecEnv(TASK, 16, model=model, reward=reward, seed=seed * 1000)
+    policy = PPO("MlpPolicy", venv, seed=seed, verbose=0, **ppo_defaults(model))
+    policy.learn(steps)
+    result = evaluate(policy, envs.make(TASK, model=model, reward=reward), 5, 12345)
+    return {
+        "model": model,
+        "effort": effort,
+        "weight": weight,
+        "seed": seed,
+        "steps": steps,
+        "success": result["metrics"]["success_rate"],
+        "movement": result["diagnostics"].get("movement"),
+    }
+
+
+def key(run: dict) -> tuple:
+    return (run["model"], run["effort"], float(run["weight"]), run["seed"], run["steps"])
+
+
+def stored_runs() -> list[dict]:
+    return json.loads(RUNS.read_text()) if RUNS.exists() else []
+
+
+def store(run: dict) -> None:
+    """Add a finished run to the kept runs (under a lock: several invocations may run)."""
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    with open(RUNS.with_suffix(".lock"), "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        runs = [r for r in stored_runs() if key(r) != key(run)] + [run]
+        tmp = RUNS.with_suffix(".tmp")
+        tmp.write_text(json.dumps(runs, indent=0) + "\n")
+        os.replace(tmp, RUNS)
+
+
+def summary(model: str, runs: list[dict], steps: int) -> dict:
+    """The benchmark's line for one model: mean success per effort model and weight."""
+    by_cell: dict[str, dict[str, list[float]]] = {}
+    for r in runs:
+        if r["model"] == model and r["steps"] == steps:
+            cell = by_cell.setdefault(r["effort"], {}).setdefault(f"{r['weight']:g}", [])
+            cell.append(r["success"])
+    return {
+        "model": model,
+        "task": TASK,
+        "steps": steps,
+        "success": {
+            e: {w: round(sum(v) / len(v), 3) for w, v in ws.items()} for e, ws in by_cell.items()
+        },
+        "runs": {e: {w: v for w, v in ws.items()} for e, ws in by_cell.items()},
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--model", default="arm")
+    parser.add_argument("--seeds", type=int, default=2)
+    parser.add_argument("--steps", type=int, default=500_000)
+    parser.add_argument("--efforts", default="dc,ctc,jac,ejk")
+    parser.add_argument("--weights", default="0.5,2,10,20")
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    parser.add_argument("--json", action="store_true")
+    args = parser.parse_args()
+    done = {key(r) for r in stored_runs()}
+    jobs = [
+        (args.model, effort, float(weight), seed, args.steps)
+        for effort in args.efforts.split(",")
+        for weight in args.weights.split(",")
+        for seed in range(args.seeds)
+    ]
+    todo = [job for job in jobs if job not in done]
+    print(f"# {len(jobs) - len(todo)} of {len(jobs)} runs kept from earlier", flush=True)
+    with ProcessPoolExecutor(args.workers) as pool:
+        for future in as_completed([pool.submit(run_one, *job) for job in todo]):
+            store(future.result())  # kept as each finishes
+            print(f"# {future.result()}", flush=True)
+    line = summary(args.model, stored_runs(), args.steps)
+    lines_path = RESULTS / "effort_sensitivity.json"
+    lines = lines_path.read_text().splitlines() if lines_path.exists() else []
+    lines = [x for x in lines if json.loads(x)["model"] != args.model] + [json.dumps(line)]
+    lines_path.write_text("\n".join(lines) + "\n")
+    if args.json:
+        print(json.dumps(line))
+        return
+    for effort, weights in line["success"].items():
+        print(effort, "  ".join(f"w={w}: {s:.2f}" for w, s in weights.items()))
+
+
+if __name__ == "__main__":
+    main()
