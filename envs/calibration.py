@@ -33,7 +33,7 @@ COEFFICIENT_PART = {
     "ejk_jerk": "jerk",
     "ejk_work": "work",
 }
-CALIBRATION_REWARD = RewardConfig(bonus_weight=8.0, distance_kind="exponential", distance_weight=1.0)
+CALIBRATION_REWARD = RewardConfig(bonus_weight=8.0, distance_kind="exponential")
 
 # effort_parts of MoBL-26 (`mobl26`) under a pointing policy with >= 90% success, measured by
 # `benchmarks/calibrate_effort.py --model mobl26`: the reference every model is calibrated to
