@@ -281,7 +281,7 @@ def results_cmd(
                 **r["params"],
                 "config_id": r["config_id"],
                 "n_seeds": r["n_seeds"],
-                **{k: f"{v['mean']:.3f} ± {v['sem']:.3f}" for k, v in r["metrics"].items()},
+                **config_metric_columns(r["metrics"], numeric=format == "csv"),
             }
             for r in rows
         ]
@@ -302,6 +302,14 @@ def results_cmd(
             for r in records
         ]
     _print_rows(flat, format, f"{study}: {spec.task}")
+
+
+def config_metric_columns(metrics: dict[str, dict[str, float]], numeric: bool) -> dict:
+    """A config's metrics as columns: "mean ± sem" strings for the table, or numbers in
+    METRIC_mean and METRIC_sem columns (CSV: pandas and spreadsheets read them as numbers)."""
+    if not numeric:
+        return {k: f"{v['mean']:.3f} ± {v['sem']:.3f}" for k, v in metrics.items()}
+    return {f"{k}_{part}": v[part] for k, v in metrics.items() for part in ("mean", "sem")}
 
 
 def _print_rows(rows: list[dict[str, Any]], format: str, title: str) -> None:

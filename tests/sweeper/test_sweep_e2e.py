@@ -1,5 +1,7 @@
 """End-to-end sweeps: real Ray, real SQLite, real (tiny) PPO training."""
 
+import csv
+import io
 import json
 import os
 import signal
@@ -8,6 +10,7 @@ import time
 
 import optuna
 
+from envs.models import ARM_EFFORT
 from sweeper.driver import RAY_MAX_RETRIES
 from sweeper.store import open_storage
 from tests.conftest import ROOT, SWEEPER, run_cli, write_spec
@@ -49,6 +52,7 @@ def test_four_trial_sweep_and_results_match_the_store(tmp_path):
             "distance": t.params["distance_weight"],
             "effort": t.params["effort_weight"],
         }
+        assert attrs["effort_coefficients"] == ARM_EFFORT.to_dict()
         assert set(t.intermediate_values) == {1024}
         assert os.path.exists(attrs["artifacts"]["model"])
         assert "success_rate" in attrs["metrics"] and "tremor" in attrs["diagnostics"]
@@ -65,6 +69,14 @@ def test_four_trial_sweep_and_results_match_the_store(tmp_path):
     assert all(
         c["n_seeds"] == 1 and "sem" in c["metrics"]["success_rate"] for c in grouped["configs"]
     )
+    table = run_cli(
+        "results", "four", "--storage", f"sqlite:///{db}", "--format", "csv", "--by-config",
+        check=True,
+    )
+    rows = list(csv.DictReader(io.StringIO(table.stdout)))  # numbers, not "mean ± sem" text
+    assert len(rows) == 4
+    assert all(float(r["success_rate_mean"]) >= 0 for r in rows)
+    assert all(float(r["success_rate_sem"]) == 0 for r in rows)  # one seed each
     filtered = results_json(db, "four", "--where", "bonus_weight > 1")
     assert len(filtered["trials"]) == 2
     # the same spec again: nothing new to run; a changed spec is refused with the difference
