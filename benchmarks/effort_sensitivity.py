@@ -105,11 +105,11 @@ def main() -> None:
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
     done = {key(r) for r in stored_runs()}
-    jobs = [
+    jobs = [  # seed by seed: a first seed of every cell before the second
         (args.model, effort, float(weight), seed, args.steps)
+        for seed in range(args.seeds)
         for effort in args.efforts.split(",")
         for weight in args.weights.split(",")
-        for seed in range(args.seeds)
     ]
     todo = [job for job in jobs if job not in done]
     print(f"# {len(jobs) - len(todo)} of {len(jobs)} runs kept from earlier", flush=True)

@@ -177,7 +177,7 @@ def option_table(sequences, converged) -> list[dict]:
         variants[f"fast + actearly + {step_ms} ms step"] = (
             (*FAST_OPTIONS, "actearly"), step_ms / 1000)
     models = {name: compile_model(opts, step) for name, (opts, step) in variants.items()}
-    rates = timed_rates(models, sequences, rounds=1)
+    rates = timed_rates(models, sequences)
     return [
         {"variant": name, "speedup": round(rates[name] / rates["reference"], 2),
          **fidelity(model, sequences, converged)}

@@ -35,9 +35,19 @@ COEFFICIENT_PART = {
 }
 CALIBRATION_REWARD = RewardConfig(bonus_weight=8.0, distance_kind="exponential")
 
-# effort_parts of MoBL-26 (`mobl26`) under a pointing policy with >= 90% success, measured by
-# `benchmarks/calibrate_effort.py --model mobl26`: the reference every model is calibrated to
-MOBL26_PARTS = {"u2": 1.0, "qacc2": 1.0, "dtau2": 1.0, "energy": 1.0, "jerk": 1.0, "work": 1.0}
+# effort_parts of MoBL-26 (`mobl26`) under a pointing policy with 90% success (seed 1 of
+# learn_core_tasks.py --model mobl26 at 819k steps), measured by
+# `benchmarks/calibrate_effort.py --model mobl26`: the reference every model is calibrated to.
+# The parts depend on the policy (one at 36% success gave u2 11.9, qacc2 831): a policy
+# trained without effort co-contracts as it happens to.
+MOBL26_PARTS = {
+    "u2": 3.129,
+    "qacc2": 9929.0,
+    "dtau2": 2209.0,
+    "energy": 0.324,
+    "jerk": 0.4212,
+    "work": 0.4811,
+}
 
 
 def effort_parts(env: Any, policy: Any, episodes: int = 5, seed: int = 12345) -> dict[str, float]:

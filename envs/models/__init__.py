@@ -16,7 +16,7 @@ import mujoco
 import numpy as np
 
 from envs.errors import EnvConfigError, unknown_name
-from envs.rewards import AUTHORS_EFFORT, EffortCoefficients
+from envs.rewards import EffortCoefficients
 
 HERE = Path(__file__).parent
 
@@ -43,8 +43,19 @@ class ArmModel:
         return (self.workspace_low + self.workspace_high) / 2
 
 
-# the compact arm's effort coefficients from `benchmarks/calibrate_effort.py --model arm`
-ARM_EFFORT = AUTHORS_EFFORT
+# the compact arm's effort coefficients from `benchmarks/calibrate_effort.py --model arm` (a
+# pointing policy at 94% success; its parts: u2 6.29, qacc2 23,728, dtau2 3,475, energy 0.742,
+# jerk 0.766, work 1.063 against MoBL-26's in envs.calibration.MOBL26_PARTS)
+ARM_EFFORT = EffortCoefficients(
+    dc_u=0.07344,
+    jac_u=0.009845,
+    jac_qacc=2.791e-05,
+    ctc_u=0.3227,
+    ctc_dtau=0.01125,
+    ejk_energy=0.4366,
+    ejk_jerk=0.5496,
+    ejk_work=0.4524,
+)
 
 
 def _arm() -> ArmModel:
