@@ -1,9 +1,13 @@
-"""Gymnasium + MuJoCo environments of the paper's HCI tasks on muscle-driven arms."""
+"""Gymnasium + MuJoCo environments of the paper's HCI tasks on muscle-driven arms.
+
+Importing the package registers the tasks' gymnasium ids and loads neither MuJoCo nor a task:
+`make`, `task_class`, `load_model` and `RewardConfig` import what they need when called.
+"""
 
 from __future__ import annotations
 
 import os
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 # pictures and videos render offscreen; with no display, EGL (Mesa) unless the user chose
 if not os.environ.get("DISPLAY"):
@@ -12,45 +16,48 @@ if not os.environ.get("DISPLAY"):
 import gymnasium as gym
 
 from envs.errors import EnvConfigError
-from envs.models import ArmModel, load_model
 from envs.rewards import RewardConfig
-from envs.tasks import TASKS, HCIEnv
+from envs.tasks.declarations import BUILTIN, env_class
 
-GYM_IDS = {
-    "pointing": "hci/Pointing-v0",
-    "tracking": "hci/Tracking-v0",
-    "choice_reaction": "hci/ChoiceReaction-v0",
-    "typing": "hci/Typing-v0",
-    "remote_control": "hci/RemoteControl-v0",
-}
+if TYPE_CHECKING:
+    from envs.models import ArmModel
+    from envs.tasks.base import HCIEnv
 
 
-def task_class(task: str) -> type[HCIEnv]:
-    """The env class of a built-in task name."""
-    from envs.errors import unknown_name
+def task_class(task: str | type[HCIEnv]) -> type[HCIEnv]:
+    """The env class of a task: a built-in name, an entry point or gymnasium id of an `HCIEnv`
+    subclass, or such a class."""
+    from envs.tasks.base import HCIEnv
 
-    if task not in TASKS:
-        raise unknown_name("task", task, TASKS)
-    return TASKS[task]
+    cls = env_class(task) if isinstance(task, str) else task
+    if not (isinstance(cls, type) and issubclass(cls, HCIEnv)):
+        raise EnvConfigError(f"task {task!r} is not an HCIEnv (a task of envs.tasks.base)")
+    return cls
 
 
 def make(
-    task: str,
+    task: str | type[HCIEnv],
     model: str | dict | ArmModel = "arm",
     reward: RewardConfig | dict | None = None,
     **task_kwargs: Any,
 ) -> HCIEnv:
-    """One env of a built-in task: `make("pointing", model="arm", reward=RewardConfig(...))`."""
+    """One env of a task: `make("pointing", model="arm", reward=RewardConfig(...))`."""
     return task_class(task)(model=model, reward=reward, **task_kwargs)
 
 
+def load_model(model: str | dict | ArmModel) -> ArmModel:
+    """A built-in model name, a `{xml: ..., end_effector: ...}` mapping, or a model."""
+    from envs.models import load_model as load
+
+    return load(model)
+
+
 def _register() -> None:
-    for task, gym_id in GYM_IDS.items():
-        if gym_id not in gym.registry:
-            cls = TASKS[task]
-            gym.register(gym_id, entry_point=f"{cls.__module__}:{cls.__name__}")
+    for d in BUILTIN.values():
+        if d.gym_id not in gym.registry:
+            gym.register(d.gym_id, entry_point=d.entry_point)
 
 
 _register()
 
-__all__ = ["GYM_IDS", "EnvConfigError", "RewardConfig", "load_model", "make", "task_class"]
+__all__ = ["EnvConfigError", "RewardConfig", "load_model", "make", "task_class"]

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
+from typing import Any
 
 import numpy as np
 
@@ -19,6 +20,8 @@ from envs.errors import EnvConfigError, unknown_name
 
 DISTANCE_KINDS = ("absolute", "squared", "exponential")
 EFFORT_MODELS = ("zero", "dc", "ctc", "jac", "ejk")
+WEIGHT_FIELDS = ("bonus_weight", "distance_weight", "effort_weight")
+NAME_FIELDS = {"distance_kind": DISTANCE_KINDS, "effort_model": EFFORT_MODELS}
 
 # Coefficients of the effort models, from the paper's authors' setup (see FACTS.md), scaled to
 # the units below so that w_effort = 1 changes behaviour without freezing the arm.
@@ -41,7 +44,7 @@ class RewardConfig:
     effort_weight: float = 0.0
 
     def __post_init__(self) -> None:
-        for field in ("bonus_weight", "distance_weight", "effort_weight"):
+        for field in WEIGHT_FIELDS:
             value = getattr(self, field)
             if isinstance(value, bool) or not isinstance(value, (int, float)):
                 raise EnvConfigError(f"{field}={value!r} must be a number >= 0")
@@ -50,10 +53,8 @@ class RewardConfig:
                     f"{field}={value!r} must be a finite number >= 0 (the paper's weights are "
                     "non-negative; the sign is part of eq. 1)"
                 )
-        if self.distance_kind not in DISTANCE_KINDS:
-            raise unknown_name("distance_kind", self.distance_kind, DISTANCE_KINDS)
-        if self.effort_model not in EFFORT_MODELS:
-            raise unknown_name("effort_model", self.effort_model, EFFORT_MODELS)
+        for field in NAME_FIELDS:  # frozen: canonical names are set through object
+            object.__setattr__(self, field, canonical_name(field, getattr(self, field)))
 
     @classmethod
     def from_dict(cls, values: dict) -> RewardConfig:
@@ -78,6 +79,34 @@ class RewardConfig:
 
     def to_dict(self) -> dict:
         return asdict(self)
+
+
+REWARD_FIELDS = tuple(RewardConfig.__dataclass_fields__)
+
+
+def canonical_name(field: str, value: Any) -> str:
+    """A distance kind or effort model name in lower case ('DC' is 'dc'); unknown names raise
+    `EnvConfigError` with the nearest valid one."""
+    valid = NAME_FIELDS[field]
+    name = value.lower() if isinstance(value, str) else value
+    if name not in valid:
+        raise unknown_name(field, value, valid)
+    return name
+
+
+def canonical_reward(reward: dict[str, Any]) -> dict[str, Any]:
+    """The same reward written one way: names in lower case, weights as floats, zero effort
+    ignoring its weight and vice versa, and a zero distance weight ignoring the kind."""
+    r = {k: reward[k] for k in REWARD_FIELDS}
+    for w in WEIGHT_FIELDS:
+        r[w] = float(r[w])
+    for name in NAME_FIELDS:
+        r[name] = canonical_name(name, r[name])
+    if r["effort_model"] == "zero" or r["effort_weight"] == 0.0:
+        r["effort_model"], r["effort_weight"] = "zero", 0.0
+    if r["distance_weight"] == 0.0:
+        r["distance_kind"] = "exponential"
+    return r
 
 
 def distance_term(d: np.ndarray, kind: str) -> np.ndarray:

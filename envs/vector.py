@@ -15,14 +15,16 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 from envs import task_class
 from envs.models import ArmModel
 from envs.rewards import RewardConfig
+from envs.tasks.base import HCIEnv
 
 
 class BatchedVecEnv(VecEnv):
-    """`n_envs` simulations of `task` in one `mujoco.batch.Batch`."""
+    """`n_envs` simulations of `task` (a name, an entry point or an `HCIEnv` class) in one
+    `mujoco.batch.Batch`."""
 
     def __init__(
         self,
-        task: str,
+        task: str | type[HCIEnv],
         n_envs: int = 16,
         model: str | dict | ArmModel = "arm",
         reward: RewardConfig | dict | None = None,
@@ -30,6 +32,7 @@ class BatchedVecEnv(VecEnv):
         **task_kwargs: Any,
     ) -> None:
         sim_class = task_class(task).task_class
+        sim_class.check_kwargs(task_kwargs)
         self.task = task
         self.sim = sim_class(n_envs, model=model, reward=reward, seed=seed, **task_kwargs)
         self.reward_config = self.sim.reward_config

@@ -5,18 +5,11 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
+from envs.rewards import REWARD_FIELDS, canonical_reward
 from sweeper.spec import SweepSpec, axis_values
-
-REWARD_FIELDS = (
-    "bonus_weight",
-    "distance_kind",
-    "distance_weight",
-    "effort_model",
-    "effort_weight",
-)
 
 
 @dataclass(frozen=True)
@@ -26,7 +19,6 @@ class TrialConfig:
     config_id: str
     seed: int
     reward: dict[str, Any]
-    spec: dict[str, Any] = field(repr=False, compare=False)
 
     @property
     def params(self) -> dict[str, Any]:
@@ -36,19 +28,6 @@ class TrialConfig:
     @property
     def key(self) -> tuple[str, int]:
         return (self.config_id, self.seed)
-
-
-def canonical_reward(reward: dict[str, Any]) -> dict[str, Any]:
-    """The same reward written one way: zero effort ignores its weight and vice versa, and a
-    zero distance weight ignores the kind. Weights become floats."""
-    r = {k: reward[k] for k in REWARD_FIELDS}
-    for w in ("bonus_weight", "distance_weight", "effort_weight"):
-        r[w] = float(r[w])
-    if r["effort_model"] == "zero" or r["effort_weight"] == 0.0:
-        r["effort_model"], r["effort_weight"] = "zero", 0.0
-    if r["distance_weight"] == 0.0:
-        r["distance_kind"] = "exponential"
-    return r
 
 
 def config_id(spec: SweepSpec, reward: dict[str, Any]) -> str:
@@ -67,7 +46,7 @@ def config_id(spec: SweepSpec, reward: dict[str, Any]) -> str:
 
 def trial_for(spec: SweepSpec, reward: dict[str, Any], seed: int) -> TrialConfig:
     reward = canonical_reward(reward)
-    return TrialConfig(config_id(spec, reward), seed, reward, spec.model_dump(mode="json"))
+    return TrialConfig(config_id(spec, reward), seed, reward)
 
 
 def expand(spec: SweepSpec) -> list[TrialConfig]:

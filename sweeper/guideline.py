@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
-from sweeper.expand import canonical_reward
+from envs.rewards import canonical_reward
 
 ONE_SHOT = "one_shot"  # the bonus ends a trial (pointing, choice reaction, typing)
 PER_STEP = "per_step"  # the bonus can be earned every step (tracking, remote control)

@@ -8,7 +8,6 @@ reachable workspace box in front of the body.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -16,28 +15,9 @@ import mujoco
 import numpy as np
 
 from envs.errors import EnvConfigError, unknown_name
+from envs.models.arm_model import ArmModel, moving_root
 
 HERE = Path(__file__).parent
-
-
-@dataclass
-class ArmModel:
-    """A muscle-driven arm ready for tasks to add their objects to `spec`."""
-
-    name: str
-    spec: mujoco.MjSpec
-    end_effector: str
-    shoulder: np.ndarray
-    workspace_low: np.ndarray  # world coordinates of the reachable box in front of the body
-    workspace_high: np.ndarray
-    start_qpos: np.ndarray | None = None
-    work_joints: tuple[str, ...] = field(default_factory=tuple)  # shoulder/elbow joints for EJK
-    side: str = "right"
-    midline_y: float | None = None  # the body's mirror plane y = midline_y (two-hand tasks)
-
-    @property
-    def workspace_center(self) -> np.ndarray:
-        return (self.workspace_low + self.workspace_high) / 2
 
 
 def _arm() -> ArmModel:
@@ -134,12 +114,4 @@ def load_model(model: str | dict | ArmModel) -> ArmModel:
     return BUILTIN[model]()
 
 
-def moving_root(spec: mujoco.MjSpec, site_name: str) -> str:
-    """The outermost body with a joint above a site: its subtree is the moving arm."""
-    body = spec.site(site_name).parent
-    root = body
-    while body is not None and body.name != "world":
-        if body.joints:
-            root = body
-        body = body.parent
-    return root.name
+__all__ = ["BUILTIN", "ArmModel", "load_model", "moving_root", "muscle_actuators", "user_model"]

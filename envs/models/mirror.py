@@ -16,7 +16,7 @@ import mujoco
 import numpy as np
 
 from envs.errors import EnvConfigError
-from envs.models import moving_root
+from envs.models.arm_model import moving_root
 
 SITE, GEOM = "site", "geom"
 

@@ -20,6 +20,7 @@ import mujoco
 import numpy as np
 
 from envs.errors import EnvConfigError
+from envs.models.arm_model import ArmModel
 
 MOBL26_MUSCLES = (
     "DELT1",
@@ -160,10 +161,8 @@ def make_fast(spec: mujoco.MjSpec, options: tuple[str, ...] = FAST_OPTIONS) -> m
     return spec
 
 
-def build_mobl26(fast: bool = True) -> ArmModel:  # noqa: F821 (import cycle)
+def build_mobl26(fast: bool = True) -> ArmModel:
     """The fast MoBL-26 (model "mobl26"), or with fast=False myo-sim's own settings."""
-    from envs.models import ArmModel
-
     spec = reduce_to_mobl26(_load_myoarm())
     with warnings.catch_warnings():  # myo-sim attaches its parts without a prefix
         warnings.simplefilter("ignore")

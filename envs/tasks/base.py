@@ -15,6 +15,8 @@ dtype (step counters are floats) and the observation is written in place into on
 
 from __future__ import annotations
 
+import inspect
+import typing
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
@@ -26,6 +28,7 @@ import numpy as np
 from envs.errors import EnvConfigError
 from envs.models import ArmModel, load_model, muscle_actuators
 from envs.rewards import TERM_NAMES, Effort, RewardConfig, compose, distance_term
+from envs.tasks.declaration import Option, TaskDeclaration, check_options
 
 CONTROL_HZ = 20.0
 FINGERTIP_BIT = 4  # contact bit of objects that only the end effector touches (key caps)
@@ -95,15 +98,16 @@ class Marker:
 
 
 class TaskSim:
-    """n simulations of one task. Subclasses set the class attributes and the four hooks."""
+    """n simulations of one task. Subclasses set the class attributes (`declaration` first)
+    and the four hooks; their keyword-only `__init__` parameters are the task's options."""
 
-    name: ClassVar[str] = ""
-    main_metric: ClassVar[str] = "success_rate"
+    declaration: ClassVar[TaskDeclaration]
     episode_seconds: ClassVar[float] = 10.0  # hard limit of an episode
     n_trials: ClassVar[int] = 0  # 0: the episode is one continuous trial (tracking)
     trial_seconds: ClassVar[float] = 4.0
     task_obs_parts: ClassVar[tuple[int, ...]] = ()  # widths of the task's observation parts
     substep_sensors: ClassVar[bool] = False  # True: `update` receives per-substep sensordata
+    # read by SB3's VecEnv (get_attr("render_mode") in BatchedVecEnv); pictures: envs.render
     render_mode: ClassVar[str | None] = None
 
     def __init__(
@@ -172,6 +176,28 @@ class TaskSim:
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, (self.obs_dim,), np.float32)
         self.action_space = gym.spaces.Box(0.0, 1.0, (nact,), np.float32)
         self._init_bookkeeping()
+
+    @property
+    def name(self) -> str:
+        return self.declaration.name
+
+    @classmethod
+    def options(cls) -> tuple[Option, ...]:
+        """The task's options: its `__init__`'s keyword-only parameters with their declared
+        docs."""
+        hints = typing.get_type_hints(cls.__init__)
+        params = inspect.signature(cls.__init__).parameters.values()
+        docs = cls.declaration.option_docs
+        return tuple(
+            Option(p.name, hints.get(p.name, Any), p.default, docs.get(p.name, ""))
+            for p in params
+            if p.kind == p.KEYWORD_ONLY
+        )
+
+    @classmethod
+    def check_kwargs(cls, task_kwargs: dict[str, Any]) -> None:
+        """Refuse keyword arguments that are not options of the task (nearest name given)."""
+        check_options(cls.options(), task_kwargs, f"{cls.declaration.name} option")
 
     # ----------------------------------------------------------------- task hooks
     def build_scene(self, spec: mujoco.MjSpec) -> None:
@@ -267,12 +293,11 @@ class TaskSim:
         truncated = done ^ terminated
         infos = self._infos(weighted, raw)
         if out.extra:
-            weights = {**self.weights, **{name: w for name, w, _, _ in out.extra}}
             for name, weight, sign, extra_raw in out.extra:
                 for i, info in enumerate(infos):
                     info["reward_terms"][name] = sign * weight * float(extra_raw[i])
                     info["reward_raw"][name] = float(extra_raw[i])
-                    info["reward_weights"] = weights
+                    info["reward_weights"][name] = weight
         for i in done.nonzero()[0].tolist():
             self._add_episode_end(i, infos[i], bool(diverged[i]))
         return reward, terminated, truncated, infos
@@ -291,10 +316,10 @@ class TaskSim:
         b, d, e = TERM_NAMES
         terms = {b: bonus * wb, d: fdist * wd, e: effort * we}
         reward = terms[b] + terms[d] + terms[e]
+        # every info gets its own dicts: a user may keep infos (gymnasium's checker tests it)
         info = {"reward_terms": terms, "reward_raw": {b: bonus, d: fdist, e: effort}}
-        info["reward_weights"] = self.weights
+        info["reward_weights"] = {**self.weights}
         if out.extra:
-            info["reward_weights"] = {**self.weights}
             for name, weight, sign, extra_raw in out.extra:
                 value = float(extra_raw[0])
                 terms[name] = sign * weight * value
@@ -379,7 +404,7 @@ class TaskSim:
             {
                 "reward_terms": {b: w[0], d: w[1], e: w[2]},
                 "reward_raw": {b: r[0], d: r[1], e: r[2]},
-                "reward_weights": weights,
+                "reward_weights": {**weights},  # one dict per info, as in step_one
             }
             for w, r in zip(weighted.tolist(), raw.tolist())
         ]
@@ -507,6 +532,11 @@ class HCIEnv(gym.Env):
 
     metadata: ClassVar[dict] = {"render_modes": []}
     task_class: ClassVar[type[TaskSim]]
+    declaration: ClassVar[TaskDeclaration]  # the task class's, set for each subclass
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        cls.declaration = cls.task_class.declaration
 
     def __init__(
         self,
@@ -514,6 +544,7 @@ class HCIEnv(gym.Env):
         reward: RewardConfig | dict | None = None,
         **task_kwargs: Any,
     ) -> None:
+        self.task_class.check_kwargs(task_kwargs)
         self._args = (model, reward, task_kwargs)
         self.sim = self.task_class(1, model=model, reward=reward, **task_kwargs)
         self.observation_space = self.sim.observation_space

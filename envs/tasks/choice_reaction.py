@@ -7,8 +7,9 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from envs.models import moving_root
+from envs.models.arm_model import moving_root
 from envs.tasks.base import HCIEnv, Marker, StepOutcome, TaskSim, row_norm
+from envs.tasks.declarations import CHOICE_REACTION
 
 COLOURS = ("red", "green", "blue", "yellow")
 ONE_HOT = np.eye(len(COLOURS))  # row k: the observation of colour k
@@ -25,8 +26,7 @@ class ChoiceReactionSim(TaskSim):
     a button by any other part of the arm, is not a success (both are counted).
     """
 
-    name = "choice_reaction"
-    main_metric = "success_rate"
+    declaration = CHOICE_REACTION
     n_trials = 10
     trial_seconds = 4.0
     episode_seconds = 40.0
@@ -48,7 +48,6 @@ class ChoiceReactionSim(TaskSim):
         self.colour = np.zeros(n, dtype=int)
         self.tip_force = np.zeros((n, 4))
         self.counts = np.zeros((n, 4))  # wrong presses, side contacts, touches, peak force
-        self.episode_counts: list[list[tuple[float, ...]]] = [[] for _ in range(n)]
         super().__init__(n, **kwargs)
 
     def build_scene(self, spec: mujoco.MjSpec) -> None:

@@ -7,6 +7,7 @@ from typing import Any
 import numpy as np
 
 from envs.tasks.base import HCIEnv, Marker, StepOutcome, TaskSim, row_norm
+from envs.tasks.declarations import POINTING
 
 
 class PointingSim(TaskSim):
@@ -16,8 +17,7 @@ class PointingSim(TaskSim):
     gives no reason to stay inside: the dwell must be learned from the bonus, as in the paper.
     """
 
-    name = "pointing"
-    main_metric = "success_rate"
+    declaration = POINTING
     n_trials = 10
     trial_seconds = 4.0
     episode_seconds = 40.0

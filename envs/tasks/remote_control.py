@@ -20,6 +20,7 @@ import numpy as np
 from envs.errors import EnvConfigError
 from envs.rewards import distance_term
 from envs.tasks.base import HCIEnv, Marker, StepOutcome, TaskSim, row_norm
+from envs.tasks.declarations import REMOTE_CONTROL
 
 KNOB_RADIUS = 0.02
 STICK_LENGTH = 0.07
@@ -28,8 +29,7 @@ STICK_LENGTH = 0.07
 class RemoteControlSim(TaskSim):
     """Gamepad in front of the body; the car's rail runs left-right beyond it."""
 
-    name = "remote_control"
-    main_metric = "success_rate"
+    declaration = REMOTE_CONTROL
     episode_seconds = 10.0
     # knob - fingertip, tilt, tilt velocity, goal - car, car velocity, time in episode / length
     task_obs_parts = (3, 1, 1, 1, 1, 1)

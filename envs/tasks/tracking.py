@@ -7,6 +7,7 @@ from typing import Any
 import numpy as np
 
 from envs.tasks.base import HCIEnv, Marker, StepOutcome, TaskSim, row_norm
+from envs.tasks.declarations import TRACKING
 
 N_SINES = 2
 
@@ -14,8 +15,7 @@ N_SINES = 2
 class TrackingSim(TaskSim):
     """Goal state in every step the fingertip is inside the moving target (bonus each step)."""
 
-    name = "tracking"
-    main_metric = "time_inside"
+    declaration = TRACKING
     episode_seconds = 10.0
     task_obs_parts = (3, 3, 1)  # target - fingertip, target velocity, time in episode / length
 

@@ -33,6 +33,7 @@ from envs.tasks.base import (
     as_slice,
     row_norm,
 )
+from envs.tasks.declarations import TYPING
 
 ROWS = ("qwertyuiop", "asdfghjkl", "zxcvbnm")
 ROW_STAGGER = (0.0, 0.25, 0.75)  # a standard keyboard's row offsets, in key pitches
@@ -54,8 +55,7 @@ OFFSET_SCALE = 10.0
 class TypingSim(TaskSim):
     """Keyboard in front of the body, centred on its midline, on a table at key height."""
 
-    name = "typing"
-    main_metric = "success_rate"
+    declaration = TYPING
     n_trials = 1
     trial_seconds = 3.0
     episode_seconds = 3.0
