@@ -144,7 +144,8 @@ def learn_remote_control(
     import envs
     from envs.rewards import RewardConfig
     from envs.vector import BatchedVecEnv
-    from sweeper.trial import PPO_DEFAULTS, evaluate
+    from envs.evaluation import evaluate
+    from sweeper.trial import PPO_DEFAULTS
 
     torch.set_num_threads(1)
     config = RewardConfig(distance_kind="exponential", **reward)

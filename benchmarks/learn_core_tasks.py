@@ -46,7 +46,7 @@ def results_path(model: str) -> Path:
 def evaluate(model, task: str, reward, arm: str) -> dict:
     """The paper's protocol (5 episodes, fixed seed, deterministic), as the sweeper runs it."""
     import envs
-    from sweeper.trial import evaluate as evaluate_policy
+    from envs.evaluation import evaluate as evaluate_policy
 
     return evaluate_policy(model, envs.make(task, model=arm, reward=reward), 5, 12345)["metrics"]
 
@@ -56,6 +56,7 @@ def run_seed(arm: str, task: str, seed: int, eval_every: int) -> dict:
     from stable_baselines3 import PPO
 
     from envs.rewards import RewardConfig
+    from envs.tasks.declarations import BUILTIN
     from envs.vector import BatchedVecEnv
     from sweeper.trial import ppo_defaults
 
@@ -78,7 +79,7 @@ def run_seed(arm: str, task: str, seed: int, eval_every: int) -> dict:
         model.learn(eval_every, reset_num_timesteps=False)
         progress["train_s"] += time.perf_counter() - start
         metrics = evaluate(model, task, reward, arm)
-        progress["curve"].append([model.num_timesteps, metrics[main_metric(task)]])
+        progress["curve"].append([model.num_timesteps, metrics[BUILTIN[task].main_metric]])
         print(f"{arm} {task} seed {seed}: {progress['curve'][-1]}", flush=True)
         if task != "tracking":
             if progress["reached"] is None and metrics["success_rate"] >= 0.9:
@@ -107,10 +108,6 @@ def run_seed(arm: str, task: str, seed: int, eval_every: int) -> dict:
         "final_success": final["success_rate"],
         "final_completion_time": final["completion_time"],
     }
-
-
-def main_metric(task: str) -> str:
-    return "time_inside" if task == "tracking" else "success_rate"
 
 
 def median_or_none(values: list) -> float | None:

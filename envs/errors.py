@@ -22,3 +22,7 @@ def unknown_name(field: str, value: object, valid: Iterable[str]) -> EnvConfigEr
     return EnvConfigError(
         f"{field}={value!r} is not known; valid: {', '.join(valid)}{nearest(value, valid)}"
     )
+
+
+class PhysicsError(RuntimeError):
+    """A simulation diverged during an episode; the message says where."""

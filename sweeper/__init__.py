@@ -1,25 +1,36 @@
-"""reward-sweeper: sweep YAML -> Ray training jobs -> Optuna/SQL store."""
+"""reward-sweeper: sweep YAML -> Ray training jobs -> Optuna/SQL store.
 
-from sweeper.driver import resume, submit
-from sweeper.errors import SpecError, StoreError, SweeperError
-from sweeper.expand import TrialConfig, expand
-from sweeper.results import by_config, trials
-from sweeper.spec import SweepSpec, load_spec, parse_spec
-from sweeper.store import load_study, open_storage
+The names below are imported when first used, so that `import sweeper.spec` (validation)
+loads neither Ray nor MuJoCo.
+"""
 
-__all__ = [
-    "SpecError",
-    "StoreError",
-    "SweepSpec",
-    "SweeperError",
-    "TrialConfig",
-    "by_config",
-    "expand",
-    "load_spec",
-    "load_study",
-    "open_storage",
-    "parse_spec",
-    "resume",
-    "submit",
-    "trials",
-]
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+_EXPORTS = {
+    "resume": "sweeper.driver",
+    "submit": "sweeper.driver",
+    "SpecError": "sweeper.errors",
+    "StoreError": "sweeper.errors",
+    "SweeperError": "sweeper.errors",
+    "TrialConfig": "sweeper.expand",
+    "expand": "sweeper.expand",
+    "by_config": "sweeper.results",
+    "trials": "sweeper.results",
+    "SweepSpec": "sweeper.spec",
+    "load_spec": "sweeper.spec",
+    "parse_spec": "sweeper.spec",
+    "load_study": "sweeper.store",
+    "open_storage": "sweeper.store",
+}
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _EXPORTS:
+        raise AttributeError(f"module 'sweeper' has no attribute {name!r}")
+    return getattr(importlib.import_module(_EXPORTS[name]), name)
+
+
+__all__ = sorted(_EXPORTS)

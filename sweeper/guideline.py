@@ -12,16 +12,14 @@ from dataclasses import asdict, dataclass, field
 from typing import Any
 
 from envs.rewards import canonical_reward
+from envs.tasks.declaration import ONE_SHOT
+from envs.tasks.declarations import declaration
 
-ONE_SHOT = "one_shot"  # the bonus ends a trial (pointing, choice reaction, typing)
-PER_STEP = "per_step"  # the bonus can be earned every step (tracking, remote control)
-BONUS_KIND = {
-    "pointing": ONE_SHOT,
-    "choice_reaction": ONE_SHOT,
-    "typing": ONE_SHOT,
-    "tracking": PER_STEP,
-    "remote_control": PER_STEP,
-}
+
+def bonus_ends_trial(task: str) -> bool:
+    """Whether the task's bonus ends a trial (its declaration; an undeclared task: yes)."""
+    decl = declaration(task)
+    return decl is None or decl.bonus == ONE_SHOT
 
 
 @dataclass(frozen=True)
@@ -100,11 +98,7 @@ class Round:
 
 def start_config(task: str, params: GuidelineParams) -> dict[str, Any]:
     """G1, G2, G4: exponential distance (w = 1) + bonus, no effort; G3: bonus by bonus kind."""
-    bonus = (
-        params.bonus_per_step
-        if BONUS_KIND.get(task, ONE_SHOT) == PER_STEP
-        else params.bonus_one_shot
-    )
+    bonus = params.bonus_one_shot if bonus_ends_trial(task) else params.bonus_per_step
     return canonical_reward(
         {
             "bonus_weight": bonus,
@@ -166,7 +160,7 @@ def decide(
         **{k: d[k] for k in ("closest_approach", "reached_rate", "movement", "tremor") if k in d},
     }
     shaky = unstable(r, p)
-    one_shot = BONUS_KIND.get(task, ONE_SHOT) == ONE_SHOT
+    one_shot = bonus_ends_trial(task)
 
     def propose(guideline: str, action: str, **change: Any) -> Decision:
         new = canonical_reward({**reward, **change})

@@ -28,18 +28,11 @@ from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.ticker import NullFormatter  # noqa: E402
 from optuna.trial import TrialState  # noqa: E402
 
+from envs.rewards import WEIGHT_FIELDS  # noqa: E402
 from sweeper import results  # noqa: E402
 from sweeper.guideline import story  # noqa: E402
 from sweeper.spec import SweepSpec  # noqa: E402
 
-TASK_METRICS = {
-    "pointing": ("success_rate", "completion_time"),
-    "choice_reaction": ("success_rate", "completion_time"),
-    "tracking": ("mean_distance", "time_inside"),
-    "typing": ("cer", "success_rate"),
-    "remote_control": ("success_rate", "mean_distance"),
-}
-WEIGHTS = ("bonus_weight", "distance_weight", "effort_weight")
 EFFORT_COLOURS = {
     "zero": "#7f7f7f",
     "dc": "#1f77b4",
@@ -55,8 +48,14 @@ Progress = Callable[[str], None]
 def metrics_of(spec: SweepSpec, configs: list[dict[str, Any]]) -> list[str]:
     """The metrics to plot: the task's paper metrics, or the objective and what else exists."""
     present = [m for m in configs[0]["metrics"]] if configs else []
-    wanted = TASK_METRICS.get(spec.task) or (spec.objective_metric, *present)
+    decl = spec.declaration
+    wanted = decl.report_metrics if decl else (spec.objective_metric, *present)
     return [m for m in dict.fromkeys(wanted) if m in present]
+
+
+def model_name(model: str | dict[str, Any]) -> str:
+    """A built-in model's name, or a user model's file (`{xml: ...}`)."""
+    return model if isinstance(model, str) else str(model.get("xml", model))
 
 
 def varied(configs: list[dict[str, Any]]) -> list[str]:
@@ -109,7 +108,7 @@ def _ordered(configs: list[dict[str, Any]]) -> list[dict[str, Any]]:
         p = c["params"]
         model = p.get("effort_model", "zero")
         rank = order.index(model) if model in order else len(order)
-        return (rank, model, *(p.get(w, 0) for w in WEIGHTS), p.get("distance_kind", ""))
+        return (rank, model, *(p.get(w, 0) for w in WEIGHT_FIELDS), p.get("distance_kind", ""))
 
     return sorted(configs, key=key)
 
@@ -285,7 +284,7 @@ def build(
                 lambda m=m: config_figure(configs, m),
             )
         )
-    for w in (w for w in WEIGHTS if w in swept):
+    for w in (w for w in WEIGHT_FIELDS if w in swept):
         if len({c["params"][w] for c in configs if c["params"][w] > 0}) < 2:
             continue
         for m in metrics:
@@ -414,8 +413,8 @@ img.frame {{ width: 160px; margin-right: 2px; }}
 pre {{ background: #f6f6f6; padding: 1em; }}
 </style></head><body>
 <h1>{esc(study.study_name)}</h1>
-<p>task <b>{esc(spec.task)}</b> on model <b>{esc(spec.model)}</b>, search {esc(spec.search)},
-objective {esc(spec.objective_metric)}; trials: {esc(head)}.</p>
+<p>task <b>{esc(spec.task)}</b> on model <b>{esc(model_name(spec.model))}</b>,
+search {esc(spec.search)}, objective {esc(spec.objective_metric)}; trials: {esc(head)}.</p>
 <h2>Figures</h2>
 {"".join(sections) or "<p>no completed trials yet</p>"}
 <h2>Configurations (mean ± SEM over seeds)</h2>

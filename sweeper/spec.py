@@ -6,7 +6,7 @@ In `reward`, a list is a grid axis, a scalar is fixed, and `{loguniform: [a, b]}
 
 from __future__ import annotations
 
-import importlib
+import inspect
 from pathlib import Path
 from typing import Any, Literal, Union
 
@@ -15,26 +15,20 @@ from pydantic import (
     BaseModel,
     ConfigDict,
     Field,
+    TypeAdapter,
     ValidationError,
     field_validator,
     model_validator,
 )
 
-from envs.errors import nearest
-from envs.rewards import DISTANCE_KINDS, EFFORT_MODELS
+from envs.errors import EnvConfigError, nearest
+from envs.rewards import NAME_FIELDS, WEIGHT_FIELDS, canonical_name
+from envs.tasks.declaration import TaskDeclaration
+from envs.tasks.declarations import BUILTIN, declaration, env_class
 from sweeper.errors import SpecError
 
-BUILTIN_TASKS = ("pointing", "tracking", "choice_reaction", "typing", "remote_control")
 BUILTIN_MODELS = ("arm", "mobl26", "mobl26_reference")
-MAIN_METRIC = {
-    "pointing": "success_rate",
-    "tracking": "time_inside",
-    "choice_reaction": "success_rate",
-    "typing": "success_rate",  # keys typed correctly; the report also shows the CER
-    "remote_control": "success_rate",  # car parked in the target at the end
-}
-WEIGHT_FIELDS = ("bonus_weight", "distance_weight", "effort_weight")
-NAME_FIELDS = {"distance_kind": DISTANCE_KINDS, "effort_model": EFFORT_MODELS}
+SET_BY_TRIAL = ("policy", "env", "seed", "device", "tensorboard_log", "verbose")
 
 
 class Strict(BaseModel):
@@ -77,14 +71,28 @@ class RewardSpace(Strict):
                         f"reward.{field}: {value!r} is negative; weights are >= 0 (eq. 1 of "
                         "the paper subtracts distance and effort)"
                     )
-        for field, valid in NAME_FIELDS.items():
-            for value in axis_values(getattr(self, field)):
-                if value not in valid:
-                    raise ValueError(
-                        f"reward.{field}: {value!r} is not one of {', '.join(valid)}"
-                        f"{nearest(value, valid)}"
-                    )
         return self
+
+    @field_validator(*NAME_FIELDS)
+    @classmethod
+    def _canonical_names(cls, axis: Any, info: Any) -> Any:
+        """Names in lower case ('DC' is 'dc'); an unknown one names the nearest."""
+
+        def canonical(value: Any) -> Any:
+            try:
+                return canonical_name(info.field_name, value)
+            except EnvConfigError:
+                valid = NAME_FIELDS[info.field_name]
+                raise ValueError(
+                    f"reward.{info.field_name}: {value!r} is not one of {', '.join(valid)}"
+                    f"{nearest(value, valid)}"
+                ) from None
+
+        if isinstance(axis, list):
+            return [canonical(v) for v in axis]
+        if isinstance(axis, Choice):
+            return Choice(choice=[canonical(v) for v in axis.choice])
+        return canonical(axis) if isinstance(axis, str) else axis
 
 
 class TrainSpec(Strict):
@@ -162,25 +170,18 @@ class SweepSpec(Strict):
     @field_validator("task")
     @classmethod
     def _task(cls, v: str) -> str:
-        if v in BUILTIN_TASKS:
+        if v in BUILTIN:
             return v
-        if ":" in v:
-            module, _, name = v.partition(":")
-            try:
-                getattr(importlib.import_module(module), name)
-            except (ImportError, AttributeError) as exc:
-                raise ValueError(f"task: entry point {v!r} cannot be imported ({exc})") from exc
-            return v
-        import gymnasium as gym
-
-        import envs  # noqa: F401  (registers the hci/ ids)
-
-        if v in gym.registry:
-            return v
-        raise ValueError(
-            f"task: {v!r} is not a built-in task ({', '.join(BUILTIN_TASKS)}), a registered "
-            f"gymnasium id or a 'package.module:EnvClass' entry point{nearest(v, BUILTIN_TASKS)}"
-        )
+        try:
+            env_class(v)
+        except EnvConfigError as exc:
+            if ":" in v:
+                raise ValueError(f"task: {exc}") from None
+            raise ValueError(
+                f"task: {v!r} is not a built-in task ({', '.join(BUILTIN)}), a registered "
+                f"gymnasium id or a 'package.module:EnvClass' entry point{nearest(v, BUILTIN)}"
+            ) from None
+        return v
 
     @field_validator("model")
     @classmethod
@@ -191,9 +192,34 @@ class SweepSpec(Strict):
                 f"{nearest(v, BUILTIN_MODELS)}"
                 " (or give {xml: path, end_effector: site})"
             )
-        if isinstance(v, dict) and not {"xml", "end_effector"} <= set(v):
-            raise ValueError("model: a user model needs the keys xml and end_effector")
+        if isinstance(v, dict):
+            from envs.models import user_model
+
+            valid = list(inspect.signature(user_model).parameters)
+            for key in v:
+                if key not in valid:
+                    raise ValueError(
+                        f"model: unknown key {key!r} of a user model; valid: "
+                        f"{', '.join(valid)}{nearest(key, valid)}"
+                    )
+            if not {"xml", "end_effector"} <= set(v):
+                raise ValueError("model: a user model needs the keys xml and end_effector")
         return v
+
+    @model_validator(mode="after")
+    def _options(self) -> SweepSpec:
+        """task_kwargs against the task's options, hyperparameters against the algorithm's."""
+        sim_class = getattr(env_class(self.task), "task_class", None)
+        if sim_class is not None and hasattr(sim_class, "options"):
+            options = {o.name: o for o in sim_class.options()}
+            for field, kwargs in (
+                ("task_kwargs", self.task_kwargs),
+                ("evaluation.task_kwargs", self.evaluation.task_kwargs),
+            ):
+                for key, value in kwargs.items():
+                    _check_option(field, key, value, options)
+        _check_hyperparameters(self.train)
+        return self
 
     @model_validator(mode="after")
     def _search(self) -> SweepSpec:
@@ -210,8 +236,55 @@ class SweepSpec(Strict):
         return self
 
     @property
+    def declaration(self) -> TaskDeclaration | None:
+        """The task's declaration (None for an env that declares nothing)."""
+        return declaration(self.task)
+
+    @property
     def objective_metric(self) -> str:
-        return self.objective or MAIN_METRIC.get(self.task, "success_rate")
+        """The metric trials optimise: `objective`, else the task's main metric."""
+        decl = self.declaration
+        return self.objective or (decl.main_metric if decl else "success_rate")
+
+
+def _check_option(field: str, key: str, value: Any, options: dict[str, Any]) -> None:
+    """One task keyword argument: a declared option with a value of its type."""
+    if key not in options:
+        valid = list(options) or ["<the task has no options>"]
+        raise ValueError(
+            f"{field}: unknown option {key!r} of the task; valid: {', '.join(valid)}"
+            f"{nearest(key, valid)}"
+        )
+    option = options[key]
+    try:
+        TypeAdapter(option.type).validate_python(value)
+    except ValidationError:
+        raise ValueError(
+            f"{field}.{key}: {value!r} is not a {option.type} ({option.doc}; default "
+            f"{option.default!r})"
+        ) from None
+
+
+def _check_hyperparameters(train: TrainSpec) -> None:
+    """`train.hyperparameters` against the SB3 algorithm's constructor (imports SB3 only when
+    some are given)."""
+    if not train.hyperparameters:
+        return
+    import stable_baselines3
+
+    algorithm = getattr(stable_baselines3, train.algorithm)
+    valid = [p for p in inspect.signature(algorithm).parameters if p not in SET_BY_TRIAL]
+    for key in train.hyperparameters:
+        if key in SET_BY_TRIAL:
+            raise ValueError(
+                f"train.hyperparameters: {key!r} is set by the sweeper (train.device, seeds, "
+                "the trial's folder); remove it"
+            )
+        if key not in valid:
+            raise ValueError(
+                f"train.hyperparameters: {key!r} is not a parameter of {train.algorithm}; "
+                f"valid: {', '.join(valid)}{nearest(key, valid)}"
+            )
 
 
 def axis_values(axis: Any) -> list[Any]:
@@ -253,12 +326,26 @@ def _field_path(error: dict) -> tuple[str, ...]:
     return tuple(str(p) for p in error["loc"] if not str(p)[0].isupper() and "[" not in str(p))
 
 
+PREFIXED = (
+    "reward.",
+    "task:",
+    "model:",
+    "seeds:",
+    "budget:",
+    "task_kwargs",
+    "evaluation.task_kwargs",
+    "train.hyperparameters",
+)
+
+
 def _format(path: str, text: str, error: dict) -> str:
     loc = _field_path(error)
     field = ".".join(loc) or "<top>"
+    message = error["msg"].removeprefix("Value error, ")
+    if not loc and message.startswith(PREFIXED):  # a check of the whole spec names its field
+        loc = tuple(message.partition(":")[0].split("."))
     line = _line_of(text, tuple(p for p in loc if not p.isdigit()))
     where = f"{path}:{line}" if line else path
-    message = error["msg"].removeprefix("Value error, ")
     if error["type"] == "extra_forbidden":
         parent = SweepSpec
         for part in loc[:-1]:
@@ -272,7 +359,7 @@ def _format(path: str, text: str, error: dict) -> str:
             f"{where}: unknown field {field!r}; valid: {', '.join(valid)}{nearest(loc[-1], valid)}"
         )
     value = error.get("input")
-    if message.startswith(("reward.", "task:", "model:", "seeds:", "budget:")):
+    if message.startswith(PREFIXED):
         return f"{where}: {message}"
     return f"{where}: {field}: {message} (got {value!r})"
 

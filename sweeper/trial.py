@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import contextlib
 import fcntl
-import importlib
 import json
 import logging
 import os
@@ -20,17 +19,20 @@ from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
-import numpy as np
 import torch
 from stable_baselines3 import PPO, SAC
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 
 import envs
+from envs.errors import PhysicsError
+from envs.evaluation import evaluate
 from envs.rewards import RewardConfig
+from envs.tasks.base import HCIEnv
+from envs.tasks.declarations import env_class
 from envs.vector import BatchedVecEnv
 from sweeper.errors import SweeperError
-from sweeper.spec import BUILTIN_TASKS, SweepSpec
+from sweeper.spec import SweepSpec
 
 ALGORITHMS = {"PPO": PPO, "SAC": SAC}
 PPO_DEFAULTS = {
@@ -100,25 +102,31 @@ def exclusive(directory: Path, wait_s: float = LOCK_WAIT_S) -> Iterator[None]:
             fcntl.flock(lock, fcntl.LOCK_UN)
 
 
+def hci_task(spec: SweepSpec) -> type[HCIEnv] | None:
+    """The spec's task class when it is an `HCIEnv` (built-in or added), else None."""
+    cls = env_class(spec.task)
+    return cls if isinstance(cls, type) and issubclass(cls, HCIEnv) else None
+
+
 def make_env(spec: SweepSpec, reward: RewardConfig, evaluation: bool = False) -> gym.Env:
     """One env of the spec's task: built-in name, `package.module:EnvClass` or gymnasium id;
     an evaluation env takes `evaluation.task_kwargs` over the task's."""
     kwargs = {**spec.task_kwargs, **(spec.evaluation.task_kwargs if evaluation else {})}
-    if spec.task in BUILTIN_TASKS:
-        return envs.make(spec.task, model=spec.model, reward=reward, **kwargs)
+    task = hci_task(spec)
+    if task is not None:
+        return envs.make(task, model=spec.model, reward=reward, **kwargs)
     if ":" in spec.task:
-        module, _, name = spec.task.partition(":")
-        env_class = getattr(importlib.import_module(module), name)
-        return env_class(reward=reward, **kwargs)
+        return env_class(spec.task)(reward=reward, **kwargs)
     return gym.make(spec.task, reward=reward, **kwargs).unwrapped
 
 
 def make_vec_env(spec: SweepSpec, reward: RewardConfig, seed: int) -> VecEnv:
-    """The training VecEnv: batched on mujoco.batch for built-in tasks, else DummyVecEnv."""
+    """The training VecEnv: batched on mujoco.batch for `HCIEnv` tasks, else DummyVecEnv."""
     n = spec.train.n_envs
-    if spec.task in BUILTIN_TASKS:
+    task = hci_task(spec)
+    if task is not None:
         return BatchedVecEnv(
-            spec.task, n, model=spec.model, reward=reward, seed=seed * 1000, **spec.task_kwargs
+            task, n, model=spec.model, reward=reward, seed=seed * 1000, **spec.task_kwargs
         )
     venv = DummyVecEnv([lambda: make_env(spec, reward) for _ in range(n)])
     venv.seed(seed * 1000)
@@ -136,34 +144,14 @@ def check_weights(applied: dict[str, float] | None, reward: RewardConfig, where:
         raise TrialFailed(f"swept weights did not reach the reward in {where} ({detail})")
 
 
-def evaluate(
+def evaluate_trial(
     model: Any, env: gym.Env, episodes: int, seed: int, deterministic: bool = True
 ) -> dict[str, Any]:
-    """The paper's protocol: `episodes` episodes from the same seed, deterministic policy."""
-    metrics, diagnostics, applied = [], [], None
-    for ep in range(episodes):
-        obs, _ = env.reset(seed=seed + ep)
-        done = False
-        while not done:
-            action, _ = model.predict(obs, deterministic=deterministic)
-            obs, _, terminated, truncated, info = env.step(action)
-            applied = applied or info.get("reward_weights")
-            if "physics_error" in info:
-                raise TrialFailed(info["physics_error"])
-            done = terminated or truncated
-        metrics.append(info.get("episode_metrics", {}))
-        diagnostics.append(info.get("episode_diagnostics", {}))
-    return {
-        "metrics": _mean_of(metrics),
-        "diagnostics": _mean_of(diagnostics),
-        "episodes": diagnostics,
-        "applied_weights": applied,
-    }
-
-
-def _mean_of(rows: list[dict]) -> dict[str, float]:
-    keys = [k for k in rows[0] if all(isinstance(r.get(k), (int, float)) for r in rows)]
-    return {k: float(np.mean([r[k] for r in rows])) for k in keys}
+    """`envs.evaluation.evaluate`, failing the trial when the physics diverges."""
+    try:
+        return evaluate(model, env, episodes, seed, deterministic)
+    except PhysicsError as exc:
+        raise TrialFailed(str(exc)) from exc
 
 
 class TrialCallback(BaseCallback):
@@ -236,7 +224,7 @@ class TrialRunner:
 
     def intermediate(self, model: Any, steps: int) -> bool:
         """Evaluate at a checkpoint of the learning curve; True when the trial should stop."""
-        result = evaluate(
+        result = evaluate_trial(
             model, self.eval_env, self.spec.evaluation.episodes, self.spec.evaluation.seed
         )
         value = result["metrics"].get(self.spec.objective_metric, float("nan"))
@@ -308,7 +296,7 @@ class TrialRunner:
             raise
         model.save(self.dir / "final_model.zip")
         self.save_checkpoint(model)
-        final = evaluate(
+        final = evaluate_trial(
             model,
             self.eval_env,
             spec.evaluation.episodes,

@@ -7,7 +7,8 @@ from stable_baselines3 import PPO
 import envs
 from envs.rewards import RewardConfig
 from envs.vector import BatchedVecEnv
-from sweeper.trial import PPO_DEFAULTS, evaluate
+from envs.evaluation import evaluate
+from sweeper.trial import PPO_DEFAULTS
 
 BUDGET = 1_500_000
 TARGET = 0.8

@@ -12,7 +12,8 @@ import envs
 from envs.models import load_model
 from envs.rewards import RewardConfig
 from envs.vector import BatchedVecEnv
-from sweeper.trial import evaluate, ppo_defaults
+from envs.evaluation import evaluate
+from sweeper.trial import ppo_defaults
 
 pytestmark = pytest.mark.usefixtures("mobl26_available")
 

@@ -1,4 +1,5 @@
-from sweeper.expand import canonical_reward, expand
+from envs.rewards import canonical_reward
+from sweeper.expand import expand
 from sweeper.spec import parse_spec
 
 
