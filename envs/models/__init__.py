@@ -7,9 +7,9 @@ reachable workspace box in front of the body.
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
 
 import mujoco
 import numpy as np
@@ -49,8 +49,19 @@ BUILTIN: dict[str, Callable[[], ArmModel]] = {
 }
 
 
-def user_model(xml: str | Path, end_effector: str, **extra: Any) -> ArmModel:
-    """A user's MJCF model; fails clearly when the file, the site or muscles are missing."""
+def user_model(
+    xml: str | Path,
+    end_effector: str,
+    midline_y: float | None = None,
+    shoulder: list[float] | None = None,
+    reach: float = 0.6,
+) -> ArmModel:
+    """A user's MJCF model; fails clearly when the file, the site or muscles are missing.
+
+    midline_y: the body's mirror plane (two-hand typing); shoulder: its position (default:
+    `reach` m above the end effector in the model's initial pose); reach: the arm's length (m),
+    which scales the workspace in front of the shoulder.
+    """
     path = Path(xml)
     if not path.is_file():
         raise EnvConfigError(
@@ -75,8 +86,9 @@ def user_model(xml: str | Path, end_effector: str, **extra: Any) -> ArmModel:
     data = mujoco.MjData(compiled)
     mujoco.mj_forward(compiled, data)
     tip = data.site(end_effector).xpos.copy()
-    reach = float(extra.get("reach", 0.6))
-    shoulder = np.asarray(extra.get("shoulder", tip + np.array([0.0, 0.0, reach])), dtype=float)
+    reach = float(reach)
+    top = tip + np.array([0.0, 0.0, reach])
+    shoulder = np.asarray(top if shoulder is None else shoulder, dtype=float)
     return ArmModel(
         name=path.stem,
         spec=spec,
@@ -89,6 +101,7 @@ def user_model(xml: str | Path, end_effector: str, **extra: Any) -> ArmModel:
             for i in range(compiled.njnt)
             if compiled.jnt_type[i] == mujoco.mjtJoint.mjJNT_HINGE
         ),
+        midline_y=None if midline_y is None else float(midline_y),
     )
 
 
@@ -108,6 +121,10 @@ def load_model(model: str | dict | ArmModel) -> ArmModel:
                 "a user model needs keys xml and end_effector; missing: "
                 f"{', '.join(sorted(missing))}"
             )
+        valid = inspect.signature(user_model).parameters
+        for key in model:
+            if key not in valid:
+                raise unknown_name("user model key", key, valid)
         return user_model(**model)
     if model not in BUILTIN:
         raise unknown_name("model", model, BUILTIN)

@@ -127,6 +127,7 @@ class TaskSim:
         self.arm = load_model(model)
         spec = self.arm.spec
         arm_joints = [j.name for j in spec.joints]
+        own_sensors = len(spec.sensors)  # the model's; the task's follow them
         self._add_end_effector_geom(spec)
         self.build_scene(spec)
         try:
@@ -138,14 +139,18 @@ class TaskSim:
         self.dt = m.opt.timestep * self.frame_skip
         self.muscles = muscle_actuators(m)
         self.muscle_ctrl = as_slice(self.muscles.tolist())  # the same, cheaper to index with
+        # the task's sensors (`update`'s per-substep sensordata), after the model's own
+        first = int(m.sensor_adr[own_sensors]) if m.nsensor > own_sensors else 0
+        self.task_sensors = slice(first, None)
         self.ee = m.site(self.arm.end_effector).id
         joints = [m.joint(j) for j in arm_joints]
         dofs = [j.dofadr[0] for j in joints]
         self.arm_qpos = as_slice([j.qposadr[0] for j in joints])
         self.arm_dofs = as_slice(dofs)
         self.start_pose_qpos = [self.arm_qpos]  # every arm starts in the model's start pose
-        # the observed arm (a two-hand task switches these to the active arm)
-        self.act_cols: slice | np.ndarray = slice(None)
+        # the observed arm (a two-hand task switches these to the active arm): its muscles'
+        # activations (other actuators' activation states are not observed)
+        self.act_cols = as_slice(m.actuator_actadr[self.observed_muscles()].tolist())
         self.shoulder = np.asarray(self.arm.shoulder, dtype=float).reshape(1, 3)
         self.frame_sign = np.ones((1, 3))  # (1, -1, 1) observes a mirrored arm as the right one
         work = [m.joint(j).dofadr[0] for j in self.arm.work_joints] or dofs
@@ -154,7 +159,6 @@ class TaskSim:
         self.qpos, self.qvel, self.act = b.bind("qpos"), b.bind("qvel"), b.bind("act")
         self.ctrl, self.qacc = b.bind("ctrl"), b.bind("qacc")
         self.site_xpos, self.tau = b.bind("site_xpos"), b.bind("qfrc_actuator")
-        self.sensordata = b.bind("sensordata") if m.nsensordata else None
         # counters of MuJoCo's bad qpos, qvel and qacc warnings (a view, cleared by reset)
         unstable = [mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQACC]
         self.unstable_warnings = b.warning[:, int(unstable[0]) : int(unstable[1]) + 1, 1]
@@ -224,6 +228,10 @@ class TaskSim:
     def markers(self, i: int) -> list[Marker]:
         """Visual-only spheres showing simulation i's targets in rendered pictures."""
         return []
+
+    def observed_muscles(self) -> np.ndarray:
+        """The muscle actuators whose activations are observed at first (all of them)."""
+        return self.muscles
 
     def bind_observed_arm(self) -> None:
         """Views of the observed arm's end effector and state in the batch's arrays, made once
@@ -347,7 +355,8 @@ class TaskSim:
         self.ctrl[:, self.muscle_ctrl] = u
         sensors = None
         if self.substep_sensors:
-            sensors = self.batch.rollout(self.frame_skip, record=("sensordata",))["sensordata"]
+            record = self.batch.rollout(self.frame_skip, record=("sensordata",))
+            sensors = record["sensordata"][..., self.task_sensors]
             self.batch.forward(stage=VEL_STAGE)
         else:
             self.batch.step(nstep=self.frame_skip, stage=VEL_STAGE)

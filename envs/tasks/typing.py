@@ -189,28 +189,32 @@ class TypingSim(TaskSim):
     def _hands_setup(self) -> None:
         """Index sets of each hand, and which hand types each key (the nearer shoulder)."""
         m = self.model
+        nact = len(self.muscles) // self.hands  # each hand's muscles: the right's come first
+        hand_muscles = [self.muscles[:nact], self.muscles[nact:]]
         right = {
             "ee": self.ee,
             "arm_qpos": self.arm_qpos,
             "arm_dofs": self.arm_dofs,
-            "act_cols": slice(0, len(self.muscles) // self.hands),
+            "muscle_cols": slice(0, nact),
+            "act_cols": as_slice(m.actuator_actadr[hand_muscles[0]].tolist()),
             "shoulder": self.shoulder,
             "frame_sign": self.frame_sign,
             "offset_scale": self.frame_sign * OFFSET_SCALE,
         }
         self.hand_info = [right]
         self.offset_scale = right["offset_scale"]  # the observed hand's (see new_trial)
+        self.muscle_cols = right["muscle_cols"]
         right_keys = self._right_hand_keys()
         self.own_keys = np.flatnonzero(right_keys)
         self.key_hand = np.zeros(len(KEYS), dtype=int)
         if self.hands == 2:
-            nact = len(self.muscles) // 2
             mirrored = np.array([[1.0, -1.0, 1.0]])  # the left arm is observed mirrored: y flips
             left = {
                 "ee": m.site(self.left["end_effector"]).id,
                 "arm_qpos": as_slice([m.joint(j).qposadr[0] for j in self.left["joints"]]),
                 "arm_dofs": as_slice([m.joint(j).dofadr[0] for j in self.left["joints"]]),
-                "act_cols": slice(nact, 2 * nact),
+                "muscle_cols": slice(nact, 2 * nact),
+                "act_cols": as_slice(m.actuator_actadr[hand_muscles[1]].tolist()),
                 "shoulder": np.reshape(self.left["shoulder"], (1, 3)),
                 "frame_sign": mirrored,
                 "offset_scale": mirrored * OFFSET_SCALE,
@@ -218,12 +222,14 @@ class TypingSim(TaskSim):
             self.hand_info.append(left)
             self.start_pose_qpos.append(left["arm_qpos"])
             self.key_hand = np.where(right_keys, 0, 1)
-            # one hand's observation and action: the one-hand policy drives either hand
-            self.obs_dim -= nact
-            self.observation_space = gym.spaces.Box(-np.inf, np.inf, (self.obs_dim,), np.float32)
+            # one hand's action (and observation): the one-hand policy drives either hand
             self.action_space = gym.spaces.Box(0.0, 1.0, (nact,), np.float32)
         self.active = np.zeros(self.n, dtype=int)
         self.excitation = np.zeros((self.n, len(self.muscles)))  # both hands' last actions
+
+    def observed_muscles(self) -> np.ndarray:
+        """The right hand's muscles (the first half with two hands)."""
+        return self.muscles[: len(self.muscles) // self.hands]
 
     def _right_hand_keys(self) -> np.ndarray:
         """Keys nearer to the right shoulder than to its mirror image (what the right hand
@@ -300,7 +306,7 @@ class TypingSim(TaskSim):
             return super()._advance(actions)
         # the one-hand action drives the active hand; the other hand keeps its last excitation,
         # resting where it pressed its last key (relaxed, it would fall onto the keyboard)
-        self.excitation[:, self.act_cols] = np.asarray(actions, dtype=float).reshape(self.n, -1)
+        self.excitation[:, self.muscle_cols] = np.asarray(actions, dtype=float).reshape(self.n, -1)
         return super()._advance(self.excitation)
 
     def _nearer_to_active_hand(self) -> np.ndarray:
