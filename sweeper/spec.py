@@ -260,9 +260,14 @@ def _check_option(field: str, key: str, value: Any, options: dict[str, Any]) -> 
         TypeAdapter(option.type).validate_python(value)
     except ValidationError:
         raise ValueError(
-            f"{field}.{key}: {value!r} is not a {option.type} ({option.doc}; default "
-            f"{option.default!r})"
+            f"{field}.{key}: {value!r} is not a {type_name(option.type)} ({option.doc}; "
+            f"default {option.default!r})"
         ) from None
+
+
+def type_name(annotation: Any) -> str:
+    """'int', 'tuple[float, float]', 'float | None': an annotation as it is written."""
+    return annotation.__name__ if isinstance(annotation, type) else str(annotation)
 
 
 def _check_hyperparameters(train: TrainSpec) -> None:

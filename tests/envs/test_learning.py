@@ -5,9 +5,9 @@ import torch
 from stable_baselines3 import PPO
 
 import envs
+from envs.evaluation import evaluate
 from envs.rewards import RewardConfig
 from envs.vector import BatchedVecEnv
-from envs.evaluation import evaluate
 from sweeper.trial import PPO_DEFAULTS
 
 BUDGET = 1_500_000

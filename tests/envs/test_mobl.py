@@ -9,10 +9,10 @@ import torch
 from stable_baselines3 import PPO
 
 import envs
+from envs.evaluation import evaluate
 from envs.models import load_model
 from envs.rewards import RewardConfig
 from envs.vector import BatchedVecEnv
-from envs.evaluation import evaluate
 from sweeper.trial import ppo_defaults
 
 pytestmark = pytest.mark.usefixtures("mobl26_available")

@@ -159,6 +159,12 @@ def test_choice_reaction_press_by_force():
 def test_choice_reaction_contact_sensor_sees_a_real_press():
     """Put the fingertip against the correct button in the physics: the sensor reads force."""
     env = envs.make("choice_reaction")
+    assert press_correct_button(env)
+
+
+def press_correct_button(env) -> bool:
+    """Put the fingertip just inside the displayed button's face (joint-grid search) and step:
+    whether the task's contact sensor saw it."""
     env.reset(seed=0)
     sim = env.sim
     goal = sim.button_face[sim.colour[0]] + np.array([0.004, 0.0, 0.0])  # just inside the face
@@ -172,8 +178,8 @@ def test_choice_reaction_contact_sensor_sees_a_real_press():
     sim.qpos[0, sim.arm_qpos] = best_q
     sim.qvel[0] = 0.0
     sim.batch.forward()
-    _, _, _, _, info = env.step(np.zeros(env.action_space.shape))
-    assert sim.tip_force[0].max() > 0.0 or sim.counts[0, 2] > 0
+    env.step(np.zeros(env.action_space.shape))
+    return bool(sim.tip_force[0].max() > 0.0 or sim.counts[0, 2] > 0)
 
 
 @pytest.mark.parametrize("task", TASKS)

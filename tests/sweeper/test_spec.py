@@ -2,6 +2,7 @@ import pytest
 import yaml
 
 from sweeper.errors import SpecError
+from sweeper.expand import expand
 from sweeper.spec import load_spec, parse_spec
 from tests.conftest import run_cli, write_spec
 
@@ -22,6 +23,31 @@ BAD = {
         "search: random or tpe",
     ),
     "bad yaml": ("reward: [unclosed\n", "not valid YAML", ""),
+    "unknown task option": (
+        "task: pointing\ntask_kwargs: {dwell_second: 0.2}\n",
+        "bad.yaml:3: task_kwargs: unknown option 'dwell_second'",
+        "did you mean 'dwell_seconds'",
+    ),
+    "unknown evaluation option": (
+        "task: typing\nevaluation:\n  task_kwargs: {phrases: true}\n",
+        "evaluation.task_kwargs: unknown option 'phrases'",
+        "did you mean 'phrase'",
+    ),
+    "bad option value": (
+        "task: typing\ntask_kwargs: {hands: two}\n",
+        "task_kwargs.hands: 'two' is not a int",
+        "default 1",
+    ),
+    "unknown hyperparameter": (
+        "train:\n  hyperparameters: {learnin_rate: 0.001}\n",
+        "bad.yaml:3: train.hyperparameters: 'learnin_rate' is not a parameter of PPO",
+        "did you mean 'learning_rate'",
+    ),
+    "unknown user model key": (
+        "model: {xml: m.xml, end_effector: tip, midline: 0.1}\n",
+        "model: unknown key 'midline'",
+        "did you mean 'midline_y'",
+    ),
 }
 
 
@@ -80,3 +106,25 @@ def test_studies_yaml_files_are_valid():
     for f in files:
         load_spec(f)
         assert yaml.safe_load(f.read_text())["study"] == f.stem
+
+
+def test_names_are_case_insensitive_and_stored_in_lower_case():
+    spec = parse_spec(
+        {
+            "study": "x",
+            "reward": {"effort_model": ["DC", "Jac"], "distance_kind": "Squared"},
+            "guideline": {"start": {"effort_model": "EJK", "effort_weight": 1}},
+        }
+    )
+    assert spec.reward.effort_model == ["dc", "jac"] and spec.reward.distance_kind == "squared"
+    lower = parse_spec(
+        {"study": "x", "reward": {"effort_model": ["dc", "jac"], "distance_kind": "squared"}}
+    )
+    assert [t.config_id for t in expand(spec)] == [t.config_id for t in expand(lower)]
+
+
+def test_options_of_an_added_task_are_checked():
+    task = "tests.test_new_task:ToyEnv"
+    assert parse_spec({"study": "x", "task": task, "task_kwargs": {"radius": 0.1}})
+    with pytest.raises(SpecError, match="did you mean 'radius'"):
+        parse_spec({"study": "x", "task": task, "task_kwargs": {"radus": 0.1}})
