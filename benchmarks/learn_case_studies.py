@@ -142,9 +142,9 @@ def learn_remote_control(
     from stable_baselines3 import PPO
 
     import envs
+    from envs.evaluation import evaluate
     from envs.rewards import RewardConfig
     from envs.vector import BatchedVecEnv
-    from envs.evaluation import evaluate
     from sweeper.trial import PPO_DEFAULTS
 
     torch.set_num_threads(1)

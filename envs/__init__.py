@@ -21,17 +21,17 @@ from envs.tasks.declarations import BUILTIN, env_class
 
 if TYPE_CHECKING:
     from envs.models import ArmModel
-    from envs.tasks.base import HCIEnv
+    from envs.tasks.env import HCIEnv
 
 
 def task_class(task: str | type[HCIEnv]) -> type[HCIEnv]:
     """The env class of a task: a built-in name, an entry point or gymnasium id of an `HCIEnv`
     subclass, or such a class."""
-    from envs.tasks.base import HCIEnv
+    from envs.tasks.env import HCIEnv
 
     cls = env_class(task) if isinstance(task, str) else task
     if not (isinstance(cls, type) and issubclass(cls, HCIEnv)):
-        raise EnvConfigError(f"task {task!r} is not an HCIEnv (a task of envs.tasks.base)")
+        raise EnvConfigError(f"task {task!r} is not an HCIEnv (envs.tasks.env)")
     return cls
 
 

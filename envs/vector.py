@@ -15,7 +15,7 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 from envs import task_class
 from envs.models import ArmModel
 from envs.rewards import RewardConfig
-from envs.tasks.base import HCIEnv
+from envs.tasks.env import HCIEnv
 
 
 class BatchedVecEnv(VecEnv):

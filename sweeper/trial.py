@@ -28,8 +28,8 @@ import envs
 from envs.errors import PhysicsError
 from envs.evaluation import evaluate
 from envs.rewards import RewardConfig
-from envs.tasks.base import HCIEnv
 from envs.tasks.declarations import env_class
+from envs.tasks.env import HCIEnv
 from envs.vector import BatchedVecEnv
 from sweeper.errors import SweeperError
 from sweeper.spec import SweepSpec

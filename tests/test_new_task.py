@@ -11,8 +11,10 @@ import mujoco
 import numpy as np
 import yaml
 
-from envs.tasks.base import HCIEnv, Marker, StepOutcome, TaskSim, row_norm
+from envs.tasks.base import Marker, StepOutcome, TaskSim
 from envs.tasks.declaration import PER_STEP, TaskDeclaration
+from envs.tasks.env import HCIEnv
+from envs.tasks.records import row_norm
 from tests.conftest import run_cli
 from tests.helpers.user_model import write_user_model
 from tests.sweeper.test_sweep_e2e import load

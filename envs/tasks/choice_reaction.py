@@ -8,8 +8,10 @@ import mujoco
 import numpy as np
 
 from envs.models.arm_model import moving_root
-from envs.tasks.base import HCIEnv, Marker, StepOutcome, TaskSim, row_norm
+from envs.tasks.base import Marker, StepOutcome, TaskSim
 from envs.tasks.declarations import CHOICE_REACTION
+from envs.tasks.env import HCIEnv
+from envs.tasks.records import row_norm
 
 COLOURS = ("red", "green", "blue", "yellow")
 ONE_HOT = np.eye(len(COLOURS))  # row k: the observation of colour k

@@ -6,8 +6,10 @@ from typing import Any
 
 import numpy as np
 
-from envs.tasks.base import HCIEnv, Marker, StepOutcome, TaskSim, row_norm
+from envs.tasks.base import Marker, StepOutcome, TaskSim
 from envs.tasks.declarations import POINTING
+from envs.tasks.env import HCIEnv
+from envs.tasks.records import row_norm
 
 
 class PointingSim(TaskSim):

@@ -19,8 +19,10 @@ import numpy as np
 
 from envs.errors import EnvConfigError
 from envs.rewards import distance_term
-from envs.tasks.base import HCIEnv, Marker, StepOutcome, TaskSim, row_norm
+from envs.tasks.base import Marker, StepOutcome, TaskSim
 from envs.tasks.declarations import REMOTE_CONTROL
+from envs.tasks.env import HCIEnv
+from envs.tasks.records import row_norm
 
 KNOB_RADIUS = 0.02
 STICK_LENGTH = 0.07

@@ -26,14 +26,14 @@ from envs.tasks.base import (
     FINGERTIP_BIT,
     VEL_STAGE,
     Advance,
-    HCIEnv,
     Marker,
     StepOutcome,
     TaskSim,
     as_slice,
-    row_norm,
 )
 from envs.tasks.declarations import TYPING
+from envs.tasks.env import HCIEnv
+from envs.tasks.records import row_norm
 
 ROWS = ("qwertyuiop", "asdfghjkl", "zxcvbnm")
 ROW_STAGGER = (0.0, 0.25, 0.75)  # a standard keyboard's row offsets, in key pitches

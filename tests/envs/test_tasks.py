@@ -6,10 +6,11 @@ import pytest
 import envs
 from envs.errors import EnvConfigError
 from envs.rewards import DISTANCE_KINDS, EFFORT_MODELS, RewardConfig
-from envs.tasks.base import path_diagnostics
+from envs.tasks.declarations import BUILTIN
+from envs.tasks.records import path_diagnostics
 from envs.vector import BatchedVecEnv
 
-TASKS = ["pointing", "tracking", "choice_reaction", "typing", "remote_control"]
+TASKS = list(BUILTIN)
 TRIAL_TASKS = ["pointing", "tracking", "choice_reaction"]  # 10 trials of 4 s (tracking: none)
 
 
