@@ -117,7 +117,7 @@ class TaskSim(EpisodeRecords):
         self.muscle_ctrl = as_slice(self.muscles.tolist())  # the same, cheaper to index with
         # the task's sensors (`update`'s per-substep sensordata), after the model's own
         first = int(m.sensor_adr[own_sensors]) if m.nsensor > own_sensors else 0
-        self.task_sensors = slice(first, None)
+        self.task_sensors = slice(first, None) if first else None  # None: all are the task's
         self.ee = m.site(self.arm.end_effector).id
         joints = [m.joint(j) for j in arm_joints]
         dofs = [j.dofadr[0] for j in joints]
@@ -130,14 +130,7 @@ class TaskSim(EpisodeRecords):
         self.shoulder = np.asarray(self.arm.shoulder, dtype=float).reshape(1, 3)
         self.frame_sign = np.ones((1, 3))  # (1, -1, 1) observes a mirrored arm as the right one
         work = [m.joint(j).dofadr[0] for j in self.arm.work_joints] or dofs
-        self.batch = mujoco.batch.Batch(m, n, nthread=nthread, persistent=True)
-        b = self.batch
-        self.qpos, self.qvel, self.act = b.bind("qpos"), b.bind("qvel"), b.bind("act")
-        self.ctrl, self.qacc = b.bind("ctrl"), b.bind("qacc")
-        self.site_xpos, self.tau = b.bind("site_xpos"), b.bind("qfrc_actuator")
-        # counters of MuJoCo's bad qpos, qvel and qacc warnings (a view, cleared by reset)
-        unstable = [mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQACC]
-        self.unstable_warnings = b.warning[:, int(unstable[0]) : int(unstable[1]) + 1, 1]
+        self._bind_batch(n, nthread)
         self.effort = Effort(reward.effort_model, n, m.nv, self.dt, np.array(work, dtype=int))
         self.weights = reward.weights()
         self.signed_weights = reward.signed_weights()
@@ -157,8 +150,20 @@ class TaskSim(EpisodeRecords):
         self.action_space = gym.spaces.Box(0.0, 1.0, (nact,), np.float32)
         self._init_bookkeeping()
 
+    def _bind_batch(self, n: int, nthread: int) -> None:
+        """The batch of n simulations and views of its arrays (made once, used every step)."""
+        self.batch = mujoco.batch.Batch(self.model, n, nthread=nthread, persistent=True)
+        b = self.batch
+        self.qpos, self.qvel, self.act = b.bind("qpos"), b.bind("qvel"), b.bind("act")
+        self.ctrl, self.qacc = b.bind("ctrl"), b.bind("qacc")
+        self.site_xpos, self.tau = b.bind("site_xpos"), b.bind("qfrc_actuator")
+        # counters of MuJoCo's bad qpos, qvel and qacc warnings (a view, cleared by reset)
+        unstable = [mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQACC]
+        self.unstable_warnings = b.warning[:, int(unstable[0]) : int(unstable[1]) + 1, 1]
+
     @property
     def name(self) -> str:
+        """The task's name (its declaration's)."""
         return self.declaration.name
 
     @classmethod
@@ -331,8 +336,9 @@ class TaskSim(EpisodeRecords):
         self.ctrl[:, self.muscle_ctrl] = u
         sensors = None
         if self.substep_sensors:
-            record = self.batch.rollout(self.frame_skip, record=("sensordata",))
-            sensors = record["sensordata"][..., self.task_sensors]
+            sensors = self.batch.rollout(self.frame_skip, record=("sensordata",))["sensordata"]
+            if self.task_sensors is not None:
+                sensors = sensors[..., self.task_sensors]
             self.batch.forward(stage=VEL_STAGE)
         else:
             self.batch.step(nstep=self.frame_skip, stage=VEL_STAGE)
