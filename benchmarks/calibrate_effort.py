@@ -26,8 +26,9 @@ def train_pointing(model: str, budget: int, seed: int):
 
     import envs
     from envs.calibration import CALIBRATION_REWARD
+    from envs.evaluation import evaluate
     from envs.vector import BatchedVecEnv
-    from sweeper.trial import evaluate, ppo_defaults
+    from sweeper.trial import ppo_defaults
 
     torch.set_num_threads(1)
     venv = BatchedVecEnv("pointing", 16, model=model, reward=CALIBRATION_REWARD, seed=seed)

@@ -34,9 +34,10 @@ def run_one(model: str, effort: str, weight: float, seed: int, steps: int) -> di
     from stable_baselines3 import PPO
 
     import envs
+    from envs.evaluation import evaluate
     from envs.rewards import RewardConfig
     from envs.vector import BatchedVecEnv
-    from sweeper.trial import evaluate, ppo_defaults
+    from sweeper.trial import ppo_defaults
 
     torch.set_num_threads(1)
     reward = RewardConfig(

@@ -142,9 +142,10 @@ def learn_remote_control(
     from stable_baselines3 import PPO
 
     import envs
+    from envs.evaluation import evaluate
     from envs.rewards import RewardConfig
     from envs.vector import BatchedVecEnv
-    from sweeper.trial import PPO_DEFAULTS, evaluate
+    from sweeper.trial import PPO_DEFAULTS
 
     torch.set_num_threads(1)
     config = RewardConfig(distance_kind="exponential", **reward)

@@ -7,40 +7,18 @@ reachable workspace box in front of the body.
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 import mujoco
 import numpy as np
 
 from envs.errors import EnvConfigError, unknown_name
+from envs.models.arm_model import ArmModel, moving_root
 from envs.rewards import EffortCoefficients
 
 HERE = Path(__file__).parent
-
-
-@dataclass
-class ArmModel:
-    """A muscle-driven arm ready for tasks to add their objects to `spec`."""
-
-    name: str
-    spec: mujoco.MjSpec
-    end_effector: str
-    shoulder: np.ndarray
-    workspace_low: np.ndarray  # world coordinates of the reachable box in front of the body
-    workspace_high: np.ndarray
-    start_qpos: np.ndarray | None = None
-    work_joints: tuple[str, ...] = field(default_factory=tuple)  # shoulder/elbow joints for EJK
-    side: str = "right"
-    midline_y: float | None = None  # the body's mirror plane y = midline_y (two-hand tasks)
-    # the effort models' c_i calibrated for this arm (envs.calibration); None: the authors'
-    effort: EffortCoefficients | None = None
-
-    @property
-    def workspace_center(self) -> np.ndarray:
-        return (self.workspace_low + self.workspace_high) / 2
 
 
 # the compact arm's effort coefficients from `benchmarks/calibrate_effort.py --model arm` (a
@@ -88,8 +66,19 @@ BUILTIN: dict[str, Callable[[], ArmModel]] = {
 }
 
 
-def user_model(xml: str | Path, end_effector: str, **extra: Any) -> ArmModel:
-    """A user's MJCF model; fails clearly when the file, the site or muscles are missing."""
+def user_model(
+    xml: str | Path,
+    end_effector: str,
+    midline_y: float | None = None,
+    shoulder: list[float] | None = None,
+    reach: float = 0.6,
+) -> ArmModel:
+    """A user's MJCF model; fails clearly when the file, the site or muscles are missing.
+
+    midline_y: the body's mirror plane (two-hand typing); shoulder: its position (default:
+    `reach` m above the end effector in the model's initial pose); reach: the arm's length (m),
+    which scales the workspace in front of the shoulder.
+    """
     path = Path(xml)
     if not path.is_file():
         raise EnvConfigError(
@@ -114,8 +103,9 @@ def user_model(xml: str | Path, end_effector: str, **extra: Any) -> ArmModel:
     data = mujoco.MjData(compiled)
     mujoco.mj_forward(compiled, data)
     tip = data.site(end_effector).xpos.copy()
-    reach = float(extra.get("reach", 0.6))
-    shoulder = np.asarray(extra.get("shoulder", tip + np.array([0.0, 0.0, reach])), dtype=float)
+    reach = float(reach)
+    top = tip + np.array([0.0, 0.0, reach])
+    shoulder = np.asarray(top if shoulder is None else shoulder, dtype=float)
     return ArmModel(
         name=path.stem,
         spec=spec,
@@ -128,6 +118,7 @@ def user_model(xml: str | Path, end_effector: str, **extra: Any) -> ArmModel:
             for i in range(compiled.njnt)
             if compiled.jnt_type[i] == mujoco.mjtJoint.mjJNT_HINGE
         ),
+        midline_y=None if midline_y is None else float(midline_y),
     )
 
 
@@ -147,18 +138,14 @@ def load_model(model: str | dict | ArmModel) -> ArmModel:
                 "a user model needs keys xml and end_effector; missing: "
                 f"{', '.join(sorted(missing))}"
             )
+        valid = inspect.signature(user_model).parameters
+        for key in model:
+            if key not in valid:
+                raise unknown_name("user model key", key, valid)
         return user_model(**model)
     if model not in BUILTIN:
         raise unknown_name("model", model, BUILTIN)
     return BUILTIN[model]()
 
 
-def moving_root(spec: mujoco.MjSpec, site_name: str) -> str:
-    """The outermost body with a joint above a site: its subtree is the moving arm."""
-    body = spec.site(site_name).parent
-    root = body
-    while body is not None and body.name != "world":
-        if body.joints:
-            root = body
-        body = body.parent
-    return root.name
+__all__ = ["BUILTIN", "ArmModel", "load_model", "moving_root", "muscle_actuators", "user_model"]

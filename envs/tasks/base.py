@@ -15,6 +15,8 @@ dtype (step counters are floats) and the observation is written in place into on
 
 from __future__ import annotations
 
+import inspect
+import typing
 import warnings
 from dataclasses import dataclass
 from typing import Any, ClassVar
@@ -35,6 +37,8 @@ from envs.rewards import (
     compose,
     distance_term,
 )
+from envs.tasks.declaration import Option, TaskDeclaration, check_options
+from envs.tasks.records import EpisodeRecords
 
 CONTROL_HZ = 20.0
 FINGERTIP_BIT = 4  # contact bit of objects that only the end effector touches (key caps)
@@ -50,31 +54,6 @@ def as_slice(indices: list[int]) -> slice | np.ndarray:
     if list(indices) == list(range(first, first + len(indices))):
         return slice(first, first + len(indices))
     return np.array(indices, dtype=int)
-
-
-def row_norm(x: np.ndarray) -> np.ndarray:
-    """Euclidean norm of each row (faster than np.linalg.norm for small arrays)."""
-    return np.sqrt(np.add.reduce(x * x, axis=1))
-
-
-def path_diagnostics(tips: np.ndarray, inside: np.ndarray, dt: float) -> dict[str, float]:
-    """Movement diagnostics of an end-effector path sampled every dt (positions (T + 1, 3) at
-    steps 0..T, and whether it was inside the target at each step).
-
-    jerk: RMS fingertip jerk (m/s^3, third differences, so from step 3 on); tremor: the same
-    while inside the target (a policy that trembles where it should hold still shows it high);
-    movement: path length per second (m/s; near 0 for a frozen arm).
-    """
-    steps = max(len(tips) - 1, 1)
-    step_lengths = row_norm(np.diff(tips, axis=0))
-    jerk = np.diff(tips, n=3, axis=0) / dt**3  # empty for paths of fewer than 4 points
-    jerk_sq = np.sum(jerk * jerk, axis=1)
-    holding = inside[3:]
-    return {
-        "jerk": float(np.sqrt(jerk_sq.sum() / max(steps - 2, 1))),
-        "tremor": float(np.sqrt(jerk_sq[holding].sum() / max(holding.sum(), 1))),
-        "movement": float(step_lengths.sum() / (steps * dt)),
-    }
 
 
 @dataclass
@@ -103,16 +82,17 @@ class Marker:
     rgba: tuple[float, float, float, float]
 
 
-class TaskSim:
-    """n simulations of one task. Subclasses set the class attributes and the four hooks."""
+class TaskSim(EpisodeRecords):
+    """n simulations of one task. Subclasses set the class attributes (`declaration` first)
+    and the four hooks; their keyword-only `__init__` parameters are the task's options."""
 
-    name: ClassVar[str] = ""
-    main_metric: ClassVar[str] = "success_rate"
+    declaration: ClassVar[TaskDeclaration]
     episode_seconds: ClassVar[float] = 10.0  # hard limit of an episode
     n_trials: ClassVar[int] = 0  # 0: the episode is one continuous trial (tracking)
     trial_seconds: ClassVar[float] = 4.0
     task_obs_parts: ClassVar[tuple[int, ...]] = ()  # widths of the task's observation parts
     substep_sensors: ClassVar[bool] = False  # True: `update` receives per-substep sensordata
+    # read by SB3's VecEnv (get_attr("render_mode") in BatchedVecEnv); pictures: envs.render
     render_mode: ClassVar[str | None] = None
 
     def __init__(
@@ -132,6 +112,7 @@ class TaskSim:
         self.arm = load_model(model)
         spec = self.arm.spec
         arm_joints = [j.name for j in spec.joints]
+        own_sensors = len(spec.sensors)  # the model's; the task's follow them
         self._add_end_effector_geom(spec)
         self.build_scene(spec)
         try:
@@ -143,26 +124,22 @@ class TaskSim:
         self.dt = m.opt.timestep * self.frame_skip
         self.muscles = muscle_actuators(m)
         self.muscle_ctrl = as_slice(self.muscles.tolist())  # the same, cheaper to index with
+        # the task's sensors (`update`'s per-substep sensordata), after the model's own
+        first = int(m.sensor_adr[own_sensors]) if m.nsensor > own_sensors else 0
+        self.task_sensors = slice(first, None) if first else None  # None: all are the task's
         self.ee = m.site(self.arm.end_effector).id
         joints = [m.joint(j) for j in arm_joints]
         dofs = [j.dofadr[0] for j in joints]
         self.arm_qpos = as_slice([j.qposadr[0] for j in joints])
         self.arm_dofs = as_slice(dofs)
         self.start_pose_qpos = [self.arm_qpos]  # every arm starts in the model's start pose
-        # the observed arm (a two-hand task switches these to the active arm)
-        self.act_cols: slice | np.ndarray = slice(None)
+        # the observed arm (a two-hand task switches these to the active arm): its muscles'
+        # activations (other actuators' activation states are not observed)
+        self.act_cols = as_slice(m.actuator_actadr[self.observed_muscles()].tolist())
         self.shoulder = np.asarray(self.arm.shoulder, dtype=float).reshape(1, 3)
         self.frame_sign = np.ones((1, 3))  # (1, -1, 1) observes a mirrored arm as the right one
         work = [m.joint(j).dofadr[0] for j in self.arm.work_joints] or dofs
-        self.batch = mujoco.batch.Batch(m, n, nthread=nthread, persistent=True)
-        b = self.batch
-        self.qpos, self.qvel, self.act = b.bind("qpos"), b.bind("qvel"), b.bind("act")
-        self.ctrl, self.qacc = b.bind("ctrl"), b.bind("qacc")
-        self.site_xpos, self.tau = b.bind("site_xpos"), b.bind("qfrc_actuator")
-        self.sensordata = b.bind("sensordata") if m.nsensordata else None
-        # counters of MuJoCo's bad qpos, qvel and qacc warnings (a view, cleared by reset)
-        unstable = [mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQACC]
-        self.unstable_warnings = b.warning[:, int(unstable[0]) : int(unstable[1]) + 1, 1]
+        self._bind_batch(n, nthread)
         self.effort = Effort(
             reward.effort_model, n, m.nv, self.dt, np.array(work, dtype=int), self._effort_c()
         )
@@ -183,6 +160,40 @@ class TaskSim:
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, (self.obs_dim,), np.float32)
         self.action_space = gym.spaces.Box(0.0, 1.0, (nact,), np.float32)
         self._init_bookkeeping()
+
+    def _bind_batch(self, n: int, nthread: int) -> None:
+        """The batch of n simulations and views of its arrays (made once, used every step)."""
+        self.batch = mujoco.batch.Batch(self.model, n, nthread=nthread, persistent=True)
+        b = self.batch
+        self.qpos, self.qvel, self.act = b.bind("qpos"), b.bind("qvel"), b.bind("act")
+        self.ctrl, self.qacc = b.bind("ctrl"), b.bind("qacc")
+        self.site_xpos, self.tau = b.bind("site_xpos"), b.bind("qfrc_actuator")
+        # counters of MuJoCo's bad qpos, qvel and qacc warnings (a view, cleared by reset)
+        unstable = [mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQACC]
+        self.unstable_warnings = b.warning[:, int(unstable[0]) : int(unstable[1]) + 1, 1]
+
+    @property
+    def name(self) -> str:
+        """The task's name (its declaration's)."""
+        return self.declaration.name
+
+    @classmethod
+    def options(cls) -> tuple[Option, ...]:
+        """The task's options: its `__init__`'s keyword-only parameters with their declared
+        docs."""
+        hints = typing.get_type_hints(cls.__init__)
+        params = inspect.signature(cls.__init__).parameters.values()
+        docs = cls.declaration.option_docs
+        return tuple(
+            Option(p.name, hints.get(p.name, Any), p.default, docs.get(p.name, ""))
+            for p in params
+            if p.kind == p.KEYWORD_ONLY
+        )
+
+    @classmethod
+    def check_kwargs(cls, task_kwargs: dict[str, Any]) -> None:
+        """Refuse keyword arguments that are not options of the task (nearest name given)."""
+        check_options(cls.options(), task_kwargs, f"{cls.declaration.name} option")
 
     # ----------------------------------------------------------------- task hooks
     def build_scene(self, spec: mujoco.MjSpec) -> None:
@@ -209,6 +220,10 @@ class TaskSim:
     def markers(self, i: int) -> list[Marker]:
         """Visual-only spheres showing simulation i's targets in rendered pictures."""
         return []
+
+    def observed_muscles(self) -> np.ndarray:
+        """The muscle actuators whose activations are observed at first (all of them)."""
+        return self.muscles
 
     def bind_observed_arm(self) -> None:
         """Views of the observed arm's end effector and state in the batch's arrays, made once
@@ -292,12 +307,11 @@ class TaskSim:
         truncated = done ^ terminated
         infos = self._infos(weighted, raw)
         if out.extra:
-            weights = {**self.weights, **{name: w for name, w, _, _ in out.extra}}
             for name, weight, sign, extra_raw in out.extra:
                 for i, info in enumerate(infos):
                     info["reward_terms"][name] = sign * weight * float(extra_raw[i])
                     info["reward_raw"][name] = float(extra_raw[i])
-                    info["reward_weights"] = weights
+                    info["reward_weights"][name] = weight
         for i in done.nonzero()[0].tolist():
             self._add_episode_end(i, infos[i], bool(diverged[i]))
         return reward, terminated, truncated, infos
@@ -316,10 +330,10 @@ class TaskSim:
         b, d, e = TERM_NAMES
         terms = {b: bonus * wb, d: fdist * wd, e: effort * we}
         reward = terms[b] + terms[d] + terms[e]
+        # every info gets its own dicts: a user may keep infos (gymnasium's checker tests it)
         info = {"reward_terms": terms, "reward_raw": {b: bonus, d: fdist, e: effort}}
-        info["reward_weights"] = self.weights
+        info["reward_weights"] = {**self.weights}
         if out.extra:
-            info["reward_weights"] = {**self.weights}
             for name, weight, sign, extra_raw in out.extra:
                 value = float(extra_raw[0])
                 terms[name] = sign * weight * value
@@ -348,6 +362,8 @@ class TaskSim:
         sensors = None
         if self.substep_sensors:
             sensors = self.batch.rollout(self.frame_skip, record=("sensordata",))["sensordata"]
+            if self.task_sensors is not None:
+                sensors = sensors[..., self.task_sensors]
             self.batch.forward(stage=VEL_STAGE)
         else:
             self.batch.step(nstep=self.frame_skip, stage=VEL_STAGE)
@@ -404,7 +420,7 @@ class TaskSim:
             {
                 "reward_terms": {b: w[0], d: w[1], e: w[2]},
                 "reward_raw": {b: r[0], d: r[1], e: r[2]},
-                "reward_weights": weights,
+                "reward_weights": {**weights},  # one dict per info, as in step_one
             }
             for w, r in zip(weighted.tolist(), raw.tolist())
         ]
@@ -425,141 +441,3 @@ class TaskSim:
             conaffinity=0,
             rgba=[0.9, 0.5, 0.4, 1],
         )
-
-    # ------------------------------------------------------------- trials and metrics
-    def _init_bookkeeping(self) -> None:
-        n = self.n
-        # step counters: whole numbers as floats, the dtype of the operands they meet
-        self.t = np.zeros(n)
-        self.one_step = np.ones(n)
-        self.trial_t = np.zeros(n)
-        self.trial_index = np.zeros(n, dtype=int)
-        self.finished = np.zeros(n, dtype=bool)  # the task ended the episode
-        self.terminal = np.zeros(n, dtype=bool)  # ...in a true terminal state (not time-out)
-        self.surface_sum = np.zeros(n)
-        self.inside_steps = np.zeros(n)
-        self.all_ids = np.arange(n)
-        self.none_diverged = np.zeros(n, dtype=bool)
-        self.zeros = np.zeros(n)  # an operand: np.maximum(x, self.zeros) is faster than with 0.0
-        # end-effector positions at steps 0..t of the episode, and whether it was inside
-        self.tip_history = np.zeros((n, self.episode_steps + 1, 3))
-        self.inside_history = np.zeros((n, self.episode_steps + 1), dtype=bool)
-        self.trial_closest = np.full(n, np.inf)  # min surface distance / target radius
-        self.trial_reached = np.zeros(n, dtype=bool)
-        self.trials: list[list[dict]] = [[] for _ in range(n)]
-
-    def _reset_bookkeeping(self, i: int, tip: np.ndarray) -> None:
-        self.t[i] = self.trial_t[i] = self.trial_index[i] = 0
-        self.finished[i] = self.terminal[i] = False
-        self.surface_sum[i] = self.inside_steps[i] = 0.0
-        self.tip_history[i, 0] = tip
-        self.trial_closest[i] = np.inf
-        self.trial_reached[i] = False
-        self.trials[i] = []
-
-    def _track_metrics(self, tip: np.ndarray, out: StepOutcome) -> None:
-        self.surface_sum += out.surface_distance
-        self.inside_steps += out.inside
-        # the path is kept for the episode's movement diagnostics (computed once, at its end)
-        t = np.minimum(self.t, self.episode_steps).astype(int)
-        self.tip_history[self.all_ids, t] = tip
-        self.inside_history[self.all_ids, t] = out.inside
-
-    def note_approach(self, surface_over_radius: np.ndarray, inside: np.ndarray) -> None:
-        """Track the closest approach of the current trial (relative to the target's size)."""
-        self.trial_closest = np.minimum(self.trial_closest, surface_over_radius)
-        self.trial_reached = self.trial_reached | inside
-
-    def end_trial(self, i: int, success: bool, **record: Any) -> None:
-        """Record simulation i's current trial, then start the next or finish the episode."""
-        seconds = self.trial_t[i] * self.dt if success else self.trial_seconds
-        self.trials[i].append(
-            {
-                "success": bool(success),
-                "completion_time": float(seconds),
-                "closest_approach": float(self.trial_closest[i]),
-                "reached": bool(self.trial_reached[i]),
-                **record,
-            }
-        )
-        self.trial_t[i] = 0
-        self.trial_closest[i] = np.inf
-        self.trial_reached[i] = False
-        self.trial_index[i] += 1
-        if self.trial_index[i] >= self.n_trials:
-            self.finished[i] = True
-        else:
-            self.new_trial(i)
-
-    def episode_metrics(self, i: int) -> dict[str, float]:
-        """The paper's metrics of simulation i's episode."""
-        steps = max(int(self.t[i]), 1)
-        metrics = {
-            "mean_distance": float(self.surface_sum[i] / steps),
-            "time_inside": float(self.inside_steps[i] / steps),
-        }
-        if self.n_trials:
-            trials = self.trials[i]
-            # trials cut off by the episode limit count as failures with the full timeout
-            missing = self.n_trials - len(trials)
-            successes = sum(t["success"] for t in trials)
-            times = [t["completion_time"] for t in trials] + [self.trial_seconds] * missing
-            metrics["success_rate"] = successes / self.n_trials
-            metrics["completion_time"] = float(np.mean(times))
-        return metrics
-
-    def episode_diagnostics(self, i: int) -> dict[str, Any]:
-        """What a person watching the episode would notice, as numbers for the tuner."""
-        steps = min(int(self.t[i]), self.episode_steps)
-        diagnostics: dict[str, Any] = path_diagnostics(
-            self.tip_history[i, : steps + 1], self.inside_history[i, : steps + 1], self.dt
-        )
-        trials = self.trials[i]
-        if trials:
-            closest = [min(t["closest_approach"], 10.0) for t in trials]
-            diagnostics["closest_approach"] = float(np.mean(closest))
-            diagnostics["reached_rate"] = float(np.mean([t["reached"] for t in trials]))
-            diagnostics["reached_without_success"] = float(
-                np.mean([t["reached"] and not t["success"] for t in trials])
-            )
-            diagnostics["trials"] = trials
-        diagnostics.update(self.task_diagnostics(i))
-        return diagnostics
-
-
-class HCIEnv(gym.Env):
-    """A gymnasium env of one task: a `TaskSim` with a single simulation."""
-
-    metadata: ClassVar[dict] = {"render_modes": []}
-    task_class: ClassVar[type[TaskSim]]
-
-    def __init__(
-        self,
-        model: str | dict | ArmModel = "arm",
-        reward: RewardConfig | dict | None = None,
-        **task_kwargs: Any,
-    ) -> None:
-        self._args = (model, reward, task_kwargs)
-        self.sim = self.task_class(1, model=model, reward=reward, **task_kwargs)
-        self.observation_space = self.sim.observation_space
-        self.action_space = self.sim.action_space
-        self.reward_config = self.sim.reward_config
-
-    def reset(
-        self, *, seed: int | None = None, options: dict | None = None
-    ) -> tuple[np.ndarray, dict]:
-        super().reset(seed=seed)
-        if seed is not None:
-            self.sim.rngs[0] = np.random.default_rng(seed)
-        return self.sim.reset()[0], {}
-
-    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
-        reward, terminated, truncated, info = self.sim.step_one(action)
-        return self.sim.observation()[0], reward, terminated, truncated, info
-
-    def __getstate__(self) -> dict:
-        return {"args": self._args}
-
-    def __setstate__(self, state: dict) -> None:
-        model, reward, kwargs = state["args"]
-        self.__init__(model, reward, **kwargs)

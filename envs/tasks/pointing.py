@@ -6,7 +6,10 @@ from typing import Any
 
 import numpy as np
 
-from envs.tasks.base import HCIEnv, Marker, StepOutcome, TaskSim, row_norm
+from envs.tasks.base import Marker, StepOutcome, TaskSim
+from envs.tasks.declarations import POINTING
+from envs.tasks.env import HCIEnv
+from envs.tasks.records import row_norm
 
 
 class PointingSim(TaskSim):
@@ -16,8 +19,7 @@ class PointingSim(TaskSim):
     gives no reason to stay inside: the dwell must be learned from the bonus, as in the paper.
     """
 
-    name = "pointing"
-    main_metric = "success_rate"
+    declaration = POINTING
     n_trials = 10
     trial_seconds = 4.0
     episode_seconds = 40.0

@@ -6,7 +6,10 @@ from typing import Any
 
 import numpy as np
 
-from envs.tasks.base import HCIEnv, Marker, StepOutcome, TaskSim, row_norm
+from envs.tasks.base import Marker, StepOutcome, TaskSim
+from envs.tasks.declarations import TRACKING
+from envs.tasks.env import HCIEnv
+from envs.tasks.records import row_norm
 
 N_SINES = 2
 
@@ -14,8 +17,7 @@ N_SINES = 2
 class TrackingSim(TaskSim):
     """Goal state in every step the fingertip is inside the moving target (bonus each step)."""
 
-    name = "tracking"
-    main_metric = "time_inside"
+    declaration = TRACKING
     episode_seconds = 10.0
     task_obs_parts = (3, 3, 1)  # target - fingertip, target velocity, time in episode / length
 
