@@ -40,7 +40,9 @@ class FixedFrames:
     """World poses of a model's bodies at qpos0, to express mirrored poses in a fixed body."""
 
     def __init__(self, spec: mujoco.MjSpec, midline_y: float) -> None:
-        self.model = spec.compile()
+        unfused = spec.copy()  # every body kept, also those a fast model fuses (mobl26)
+        unfused.compiler.fusestatic = False
+        self.model = unfused.compile()
         self.data = mujoco.MjData(self.model)
         mujoco.mj_kinematics(self.model, self.data)
         self.midline_y = midline_y
