@@ -168,14 +168,18 @@ def main() -> None:
 def option_table(sequences, converged) -> list[dict]:
     """Each option alone and cumulative, plus longer steps, against the reference's rate."""
     variants: dict[str, tuple[tuple[str, ...], float | None]] = {"reference": ((), None)}
-    for k, option in enumerate(OPTIONS_TRIED):
+    for option in OPTIONS_TRIED:
         variants[f"{option} alone"] = ((option,), None)
-        variants[f"+ {option}"] = (OPTIONS_TRIED[: k + 1], None)
-    variants["fast (mobl26)"] = (FAST_OPTIONS, None)
+    for k in range(2, len(FAST_OPTIONS) + 1):
+        variants[" + ".join(FAST_OPTIONS[:k])] = (FAST_OPTIONS[:k], None)  # the last: mobl26
+    for extra in ("visual_geoms", "actearly"):
+        variants[f"mobl26 + {extra}"] = ((*FAST_OPTIONS, extra), None)
     for step_ms in (2.5, 3.125, 4.0):
-        variants[f"fast + {step_ms} ms step"] = (FAST_OPTIONS, step_ms / 1000)
-        variants[f"fast + actearly + {step_ms} ms step"] = (
-            (*FAST_OPTIONS, "actearly"), step_ms / 1000)
+        variants[f"mobl26 + {step_ms} ms step"] = (FAST_OPTIONS, step_ms / 1000)
+        variants[f"mobl26 + actearly + {step_ms} ms step"] = (
+            (*FAST_OPTIONS, "actearly"),
+            step_ms / 1000,
+        )
     models = {name: compile_model(opts, step) for name, (opts, step) in variants.items()}
     rates = timed_rates(models, sequences)
     return [
