@@ -1,16 +1,16 @@
 """The driver: enqueue or ask trials, dispatch them as Ray tasks, wait, tell the study.
 
-Nothing lives only in the driver: a crashed driver's RUNNING trials are failed and re-enqueued
-on the next start, finished trials are never asked again, and every trial continues from its
-checkpoint.
+Nothing lives only in the driver: every trial it runs holds a lease with a heartbeat in the
+store (`sweeper.lease`), so several drivers drain one study together and a killed driver's
+trials are failed and re-enqueued by any driver once their heartbeat is older than
+--stale-after; finished trials are never asked again, and every trial continues from its
+checkpoint. Per trial the driver reads only the rows it needs, never the whole study.
 """
 
 from __future__ import annotations
 
+import logging
 import math
-import os
-import signal
-import threading
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -20,8 +20,9 @@ import optuna
 import ray
 from optuna.trial import TrialState
 
-from sweeper.errors import SpecError, SweeperError
+from sweeper.errors import SpecError
 from sweeper.expand import expand, trial_for
+from sweeper.lease import DEFAULT_STALE_AFTER_S, Lease, requeue
 from sweeper.spec import SweepSpec
 from sweeper.store import (
     attach_artifacts,
@@ -34,63 +35,33 @@ from sweeper.store import (
     save_spec,
     study_exists,
 )
+from sweeper.tasks import (
+    Trainer,
+    run_remote,
+    start_ray,
+    stop_on_sigterm,
+    warm_workers,
+)
 
 Progress = Callable[[dict[str, Any]], None]
-RAY_MAX_RETRIES = 3  # a trial whose worker process dies runs again, from its checkpoint
+RESULT_FIELDS = (
+    "metrics",
+    "diagnostics",
+    "applied_weights",
+    "steps",
+    "wall_s",
+    "cpu_s",
+    "node",
+    "artifacts",
+    "resumed_from",
+    "attempts",
+)
+log = logging.getLogger(__name__)
 
 
 def trial_dir(spec: SweepSpec, config_id: str, seed: int) -> Path:
     """Where a trial keeps its checkpoints and results (absolute: Ray workers run elsewhere)."""
     return Path(spec.artifacts).resolve() / spec.study / f"{config_id}-seed{seed}"
-
-
-@ray.remote(max_retries=RAY_MAX_RETRIES)
-def _run_remote(
-    spec_dict: dict,
-    reward: dict,
-    seed: int,
-    directory: str,
-    storage_url: str,
-    trial_id: int,
-) -> dict[str, Any]:
-    """A trial in a Ray worker. Returns a result, or {'state': 'fail'|'pruned', 'reason'}."""
-    from sweeper.spec import parse_spec
-    from sweeper.store import open_storage as _open
-    from sweeper.store import pruner_for
-    from sweeper.trial import TrialFailed, TrialPruned, run_trial
-
-    spec = parse_spec(spec_dict)
-    reporter = None
-    if spec.pruner != "none":
-        storage = _open(storage_url)
-        study = optuna.load_study(study_name=spec.study, storage=storage, pruner=pruner_for(spec))
-        live = optuna.trial.Trial(study, trial_id)
-
-        def reporter(step: int, value: float) -> bool:
-            live.report(value, step)
-            return live.should_prune()
-
-    try:
-        result = run_trial(spec, reward, seed, Path(directory), reporter)
-    except TrialPruned as exc:
-        return {"state": "pruned", "reason": str(exc)}
-    except TrialFailed as exc:
-        return {"state": "fail", "reason": str(exc)}
-    result["node"] = f"{result['node']} ({ray.get_runtime_context().get_node_id()[:8]})"
-    return {"state": "complete", **result}
-
-
-@ray.remote
-def _warm_up() -> int:
-    """Import the trainer in a worker, so the first trial does not pay for it."""
-    import sweeper.trial  # noqa: F401
-
-    return os.getpid()
-
-
-def warm_workers(n: int, cpus: float) -> None:
-    """Start and warm `n` workers at once (a one-time cost of a sweep, not of each trial)."""
-    ray.get([_warm_up.options(num_cpus=cpus).remote() for _ in range(n)])
 
 
 def check_same_spec(old: SweepSpec, new: SweepSpec, extend: bool) -> None:
@@ -113,7 +84,7 @@ def check_same_spec(old: SweepSpec, new: SweepSpec, extend: bool) -> None:
 
 
 class Driver:
-    """Runs one study to completion on Ray."""
+    """Runs one study to completion on Ray, side by side with any other drivers of it."""
 
     def __init__(
         self,
@@ -123,102 +94,104 @@ class Driver:
         max_parallel: int | None = None,
         progress: Progress | None = None,
         stop_at: float | None = None,
+        stale_after: float = DEFAULT_STALE_AFTER_S,
+        trainer: Trainer | None = None,
     ) -> None:
         self.stop_at = stop_at
         self.study = study
         self.spec = spec
+        self.spec_dict = spec.model_dump(mode="json")
         self.storage_url = storage_url
         self.max_parallel = max_parallel
         self.progress = progress
+        self.trainer = trainer
         self.dists = distributions(spec)
+        self.lease = Lease(study, stale_after)
         self.in_flight: dict[ray.ObjectRef, optuna.trial.Trial] = {}
         self.started = time.time()
         self.done_at_start = counts(study)["complete"]
+        self.last_recovery = -math.inf
 
     def recover(self) -> int:
-        """Fail the RUNNING trials a crashed driver left behind and enqueue them again."""
-        leftovers = self.study.get_trials(deepcopy=False, states=(TrialState.RUNNING,))
-        for t in leftovers:
-            self.study._storage.set_trial_user_attr(
-                t._trial_id, "fail_reason", "the driver stopped while this trial ran; re-enqueued"
-            )
-            self.study._storage.set_trial_state_values(t._trial_id, TrialState.FAIL)
-            self.study.enqueue_trial(
-                t.params, user_attrs=_identity(t.user_attrs) | {"retry_of": t.number}
-            )
-        return len(leftovers)
+        """Fail and re-enqueue the trials whose heartbeat is older than --stale-after (a
+        killed driver's); a live driver's trials are never touched."""
+        self.last_recovery = time.monotonic()
+        return len(self.lease.recover())
 
-    def _waiting(self) -> int:
-        return len(self.study.get_trials(deepcopy=False, states=(TrialState.WAITING,)))
-
-    def _can_ask(self) -> bool:
-        if self.stop_at is not None and any(
-            t.value is not None and t.value >= self.stop_at
-            for t in self.study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
-        ):
+    def _can_ask(self, c: dict[str, int]) -> bool:
+        if self._stopped():
             return False
         if self.spec.search in ("grid", "guideline"):
-            return self._waiting() > 0
-        made = len(self.study.get_trials(deepcopy=False)) - counts(self.study)["fail"]
-        return self._waiting() > 0 or made < (self.spec.budget or 0)
+            return c["waiting"] > 0
+        made = sum(c.values()) - c["fail"]
+        return c["waiting"] > 0 or made < (self.spec.budget or 0)
 
-    def _dispatch(self) -> None:
+    def _next_trial(self) -> optuna.trial.Trial | None:
+        """A claimed waiting trial, or (random/TPE) a new one; None when another driver
+        claimed the waiting ones first."""
+        tid = self.lease.claim()
+        if tid is not None:
+            trial = optuna.trial.Trial(self.study, tid)
+            self.lease.hold(tid, trial.number)
+            for name, dist in self.dists.items():  # a trial enqueued without its params
+                if name not in trial.params:
+                    trial._suggest(name, dist)
+            return trial
+        if self.spec.search not in ("random", "tpe"):
+            return None
         trial = self.study.ask(fixed_distributions=self.dists)
+        self.lease.hold(trial._trial_id, trial.number, new=True)
+        return trial
+
+    def _dispatch(self) -> bool:
+        trial = self._next_trial()
+        if trial is None:
+            return False
         params = dict(trial.params)
         seed = int(params.pop("seed"))
-        config = trial_for(self.spec, params, seed)
-        trial.set_user_attr("config_id", config.config_id)
-        trial.set_user_attr("seed", seed)
-        trial.set_user_attr("reward", config.reward)
-        directory = trial_dir(self.spec, config.config_id, seed)
-        ref = _run_remote.options(
+        attrs = trial.user_attrs
+        if "reward" in attrs and "config_id" in attrs:
+            config_id, reward = attrs["config_id"], attrs["reward"]
+        else:
+            config = trial_for(self.spec, params, seed)
+            config_id, reward = config.config_id, config.reward
+            trial.set_user_attr("config_id", config_id)
+            trial.set_user_attr("seed", seed)
+            trial.set_user_attr("reward", reward)
+        directory = trial_dir(self.spec, config_id, seed)
+        ref = run_remote.options(
             num_cpus=self.spec.resources.cpus, num_gpus=self.spec.resources.gpus
         ).remote(
-            self.spec.model_dump(mode="json"),
-            config.reward,
+            self.spec_dict,
+            reward,
             seed,
             str(directory),
             self.storage_url,
             trial._trial_id,
+            self.trainer,
         )
         self.in_flight[ref] = trial
+        return True
 
     def _tell(self, trial: optuna.trial.Trial, result: dict[str, Any]) -> None:
-        state = result.get("state")
-        if state == "complete":
-            for field in (
-                "metrics",
-                "diagnostics",
-                "applied_weights",
-                "steps",
-                "wall_s",
-                "cpu_s",
-                "node",
-                "artifacts",
-                "resumed_from",
-                "attempts",
-            ):
-                trial.set_user_attr(field, result[field])
-            art = result["artifacts"]
-            attach_artifacts(trial, [art["evaluation"], art["model"]], self.spec.artifacts)
-            for step, value in result["curve"]:
-                if not math.isnan(value):
-                    trial.report(value, int(step))
-            self.study.tell(trial, result["objective"])
-        elif state == "pruned":
-            trial.set_user_attr("fail_reason", result["reason"])
-            self.study.tell(trial, state=TrialState.PRUNED)
-        else:
-            trial.set_user_attr("fail_reason", result.get("reason", "unknown error"))
-            self.study.tell(trial, state=TrialState.FAIL)
+        try:
+            _record_result(self.study, self.spec, trial, result)
+        except optuna.exceptions.UpdateFinishedTrialError:
+            log.warning(
+                "trial %d was taken over by another driver (no heartbeat for %g s); its "
+                "result is dropped, the re-enqueued trial continues from its checkpoint",
+                trial.number,
+                self.lease.stale_after,
+            )
+        finally:
+            self.lease.release(trial._trial_id)
 
-    def _report(self) -> None:
+    def _report(self, c: dict[str, int]) -> None:
         if not self.progress:
             return
-        c = counts(self.study)
         done_now = c["complete"] - self.done_at_start
         elapsed = time.time() - self.started
-        left = c["waiting"] + len(self.in_flight)
+        left = c["waiting"] + c["running"]
         if self.spec.search in ("random", "tpe"):
             left = max(left, (self.spec.budget or 0) - c["complete"] - c["pruned"])
         eta = elapsed / done_now * left if done_now else None
@@ -239,29 +212,50 @@ class Driver:
 
     def run(self) -> dict[str, int]:
         """Run the study to its end; Ctrl-C re-enqueues the running trials."""
-        if self._waiting() or self.spec.search != "grid":
+        if counts(self.study)["waiting"] or self.spec.search != "grid":
             warm_workers(self.parallel_limit(), self.spec.resources.cpus)
-        if self.spec.search != "guideline":
-            return self.drain()
-        from sweeper.autotune import GuidelineTuner
+        self.lease.start()
+        try:
+            if self.spec.search != "guideline":
+                return self.drain()
+            from sweeper.autotune import GuidelineTuner
 
-        tuner = GuidelineTuner(self.study, self.spec, self.stop_at)
-        while True:
-            self.drain()
-            if not tuner.advance():
-                return counts(self.study)
+            tuner = GuidelineTuner(self.study, self.spec, self.stop_at)
+            while True:
+                self.drain()
+                if not tuner.advance():
+                    return counts(self.study)
+        finally:
+            self.lease.stop()
+
+    def _fill(self, limit: int) -> dict[str, int]:
+        """Recover stale trials now and then, dispatch up to `limit`; the study's counts."""
+        if time.monotonic() - self.last_recovery > self.lease.interval:
+            self.recover()
+        c = counts(self.study)
+        while len(self.in_flight) < limit and self._can_ask(c):
+            if not self._dispatch():
+                break
+            c["waiting"], c["running"] = max(0, c["waiting"] - 1), c["running"] + 1
+        return c
 
     def drain(self) -> dict[str, int]:
-        """Dispatch until every waiting (or, for random/TPE, budgeted) trial is told."""
+        """Dispatch until every waiting (or, for random/TPE, budgeted) trial is told and no
+        other driver still runs one (a killed driver's trials are taken over when stale)."""
         limit = self.parallel_limit()
         try:
             while True:
-                while len(self.in_flight) < limit and self._can_ask():
-                    self._dispatch()
-                self._report()
+                c = self._fill(limit)
+                self._report(c)
                 if not self.in_flight:
-                    break
-                ready, _ = ray.wait(list(self.in_flight), num_returns=1, timeout=2.0)
+                    if c["running"] == 0 or self._stopped():
+                        break
+                    time.sleep(self.lease.interval)  # other drivers' trials: wait for them
+                    continue
+                refs = list(self.in_flight)
+                ready, _ = ray.wait(refs, num_returns=1, timeout=2.0)
+                if ready:  # and any others that finished meanwhile
+                    ready, _ = ray.wait(refs, num_returns=len(refs), timeout=0)
                 for ref in ready:
                     trial = self.in_flight.pop(ref)
                     try:
@@ -272,55 +266,55 @@ class Driver:
         except KeyboardInterrupt:
             self.interrupt()
             raise
-        self._report()
-        return counts(self.study)
+        final = counts(self.study)
+        self._report(final)
+        return final
+
+    def _stopped(self) -> bool:
+        """Whether a trial reached the sweep's stop_at (no new trial starts then)."""
+        return self.stop_at is not None and _best(self.study) >= self.stop_at
 
     def interrupt(self) -> None:
         """Stop running trials; mark them so that resume runs them again (from checkpoints)."""
         for ref, trial in self.in_flight.items():
             ray.cancel(ref, force=True)
-            trial.set_user_attr("fail_reason", "interrupted by the user; re-enqueued")
-            self.study.tell(trial, state=TrialState.FAIL)
-            self.study.enqueue_trial(trial.params, user_attrs=_identity(trial.user_attrs))
+            try:
+                trial.set_user_attr("fail_reason", "interrupted by the user; re-enqueued")
+                frozen = self.study.tell(trial, state=TrialState.FAIL)
+            except optuna.exceptions.UpdateFinishedTrialError:
+                continue  # already taken over by another driver
+            requeue(self.study, frozen)
         self.in_flight.clear()
 
 
-def _identity(attrs: dict[str, Any]) -> dict[str, Any]:
-    """The user attributes that identify a trial (kept when it is enqueued again)."""
-    return {k: attrs[k] for k in ("config_id", "seed", "round") if k in attrs}
+def _best(study: optuna.Study) -> float:
+    """The best objective so far (one indexed query), -inf before any trial completed."""
+    try:
+        return float(study.best_value)
+    except ValueError:
+        return -math.inf
 
 
-def start_ray(address: str | None, spec: SweepSpec) -> bool:
-    """Connect to a cluster at `address`, or start a local Ray with this machine's CPUs.
-
-    Returns False when Ray was already initialised by the caller (who then stops it)."""
-    if ray.is_initialized():
-        return False
-    env = {
-        "env_vars": {
-            "OMP_NUM_THREADS": "1",
-            "MKL_NUM_THREADS": "1",
-            "PYTHONPATH": os.pathsep.join([os.getcwd(), os.environ.get("PYTHONPATH", "")]),
-        }
-    }
-    if address:
-        try:
-            ray.init(address=address, runtime_env=env, log_to_driver=False)
-        except getattr(ray.exceptions, "AuthenticationError", ()) as exc:  # Ray >= 2.52
-            raise SweeperError(
-                f"the Ray cluster at {address} refused this driver's token: set RAY_AUTH_TOKEN "
-                "(or ~/.ray/auth_token) to the cluster's token, which `ray get-auth-token` "
-                f"prints on the head node ({exc})"
-            ) from None
+def _record_result(
+    study: optuna.Study, spec: SweepSpec, trial: optuna.trial.Trial, result: dict[str, Any]
+) -> None:
+    """Write a trial's result to the study and finish it."""
+    state = result.get("state")
+    if state == "complete":
+        for field in RESULT_FIELDS:
+            trial.set_user_attr(field, result[field])
+        art = result["artifacts"]
+        attach_artifacts(trial, [art["evaluation"], art["model"]], spec.artifacts)
+        for step, value in result["curve"]:
+            if not math.isnan(value):
+                trial.report(value, int(step))
+        study.tell(trial, result["objective"])
+    elif state == "pruned":
+        trial.set_user_attr("fail_reason", result["reason"])
+        study.tell(trial, state=TrialState.PRUNED)
     else:
-        ray.init(
-            address="local",
-            num_cpus=os.cpu_count(),
-            include_dashboard=False,
-            runtime_env=env,
-            log_to_driver=False,
-        )
-    return True
+        trial.set_user_attr("fail_reason", result.get("reason", "unknown error"))
+        study.tell(trial, state=TrialState.FAIL)
 
 
 def submit(
@@ -331,13 +325,19 @@ def submit(
     extend: bool = False,
     progress: Progress | None = None,
     stop_at: float | None = None,
+    *,
+    stale_after: float = DEFAULT_STALE_AFTER_S,
+    trainer: Trainer | None = None,
 ) -> dict[str, int]:
     """Create (or extend) the study of `spec`, enqueue its grid and run it.
 
-    With `stop_at`, no new trial starts once one reached that objective."""
+    With `stop_at`, no new trial starts once one reached that objective; trials of other
+    drivers whose heartbeat is older than `stale_after` s are taken over; `trainer` replaces
+    `run_trial` (benchmarks of the orchestration)."""
     url = storage_url or spec.storage
     study = prepare(spec, url, extend)
-    return _run(study, spec, url, address, max_parallel, progress, stop_at)
+    options = {"stop_at": stop_at, "stale_after": stale_after, "trainer": trainer}
+    return _run(study, spec, url, address, max_parallel, progress, **options)
 
 
 def prepare(spec: SweepSpec, url: str, extend: bool = False) -> optuna.Study:
@@ -360,23 +360,17 @@ def resume(
     address: str | None = None,
     max_parallel: int | None = None,
     progress: Progress | None = None,
+    *,
+    stale_after: float = DEFAULT_STALE_AFTER_S,
+    trainer: Trainer | None = None,
 ) -> dict[str, int]:
-    """Finish a stored study: leftover trials run again, finished ones never."""
+    """Finish a stored study, or help the drivers already running it: leftover trials run
+    again, finished ones never, live drivers' trials are left to them."""
     study, spec = load_study(name, open_storage(storage_url))
     if spec.search == "grid":
         enqueue(study, expand(spec))
-    return _run(study, spec, storage_url, address, max_parallel, progress)
-
-
-def stop_on_sigterm() -> None:
-    """SIGTERM (`sweeper cancel` of a Ray Job, SLURM's time-limit signal, `kill`) stops the
-    driver like Ctrl-C: running trials are re-enqueued and keep their checkpoints."""
-
-    def interrupt(signum: int, frame: Any) -> None:
-        raise KeyboardInterrupt
-
-    if threading.current_thread() is threading.main_thread():
-        signal.signal(signal.SIGTERM, interrupt)
+    options = {"stale_after": stale_after, "trainer": trainer}
+    return _run(study, spec, storage_url, address, max_parallel, progress, **options)
 
 
 def _run(
@@ -386,9 +380,9 @@ def _run(
     address: str | None,
     max_parallel: int | None,
     progress: Progress | None,
-    stop_at: float | None = None,
+    **options: Any,
 ) -> dict[str, int]:
-    driver = Driver(study, spec, url, max_parallel, progress, stop_at)
+    driver = Driver(study, spec, url, max_parallel, progress, **options)
     driver.recover()
     started = start_ray(address, spec)
     stop_on_sigterm()  # after ray.init, which installs its own SIGTERM handler
@@ -399,4 +393,4 @@ def _run(
             ray.shutdown()
 
 
-__all__ = ["prepare", "resume", "submit"]
+__all__ = ["Driver", "Trainer", "prepare", "resume", "submit"]

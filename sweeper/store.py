@@ -17,10 +17,12 @@ from typing import Any
 import optuna
 from optuna.distributions import BaseDistribution, CategoricalDistribution, FloatDistribution
 from optuna.trial import FrozenTrial, TrialState
+from sqlalchemy import event
 from sqlalchemy import exc as sa_exc
 from sqlalchemy.engine import make_url
 
 from envs.rewards import DISTANCE_KINDS, EFFORT_MODELS
+from sweeper import sql
 from sweeper.errors import StoreError
 from sweeper.expand import REWARD_FIELDS, TrialConfig
 from sweeper.spec import Choice, LogUniform, SweepSpec, Uniform, parse_spec
@@ -77,7 +79,7 @@ def _connection_lost(exc: BaseException) -> bool:
     return False
 
 
-def _retrying(name: str, method: Callable[..., Any]) -> Callable[..., Any]:
+def retrying(name: str, method: Callable[..., Any]) -> Callable[..., Any]:
     @functools.wraps(method)
     def call(self: optuna.storages.RDBStorage, *args: Any, **kwargs: Any) -> Any:
         for attempt in range(RETRY_ATTEMPTS):
@@ -116,22 +118,43 @@ for _name in [*dir(optuna.storages.BaseStorage), *_INTERNAL]:
     _method = getattr(optuna.storages.RDBStorage, _name, None)
     if callable(_method) and (not _name.startswith("_") or _name in _INTERNAL):
         if _name not in ("remove_session", "check_trial_is_updatable"):
-            setattr(RetryingRDBStorage, _name, _retrying(_name, _method))
+            setattr(RetryingRDBStorage, _name, retrying(_name, _method))
+
+
+def _serialise_sqlite(storage: optuna.storages.RDBStorage) -> None:
+    """SQLite in WAL mode (a commit costs microseconds instead of an fsync; a process killed
+    meanwhile loses nothing, a power cut may lose the last commits, never the database), with
+    every transaction `BEGIN IMMEDIATE`: Optuna's read-then-update steps (a state change
+    checks the current state first) are atomic across processes, as FOR UPDATE makes them on
+    PostgreSQL. WAL needs the file on a local disk; several machines share PostgreSQL."""
+    engine = storage.engine
+
+    @event.listens_for(engine, "connect")
+    def _pragmas(dbapi_conn: Any, _record: Any) -> None:
+        dbapi_conn.execute("PRAGMA journal_mode=WAL")
+        dbapi_conn.execute("PRAGMA synchronous=NORMAL")
+
+    @event.listens_for(engine, "begin")
+    def _begin(conn: Any) -> None:
+        conn.exec_driver_sql("BEGIN IMMEDIATE")
+
+    engine.dispose()  # connections opened before the listeners get them on reconnecting
 
 
 def open_storage(url: str) -> optuna.storages.RDBStorage:
     """RDB storage for a URL, retrying dropped connections; SQLite gets a generous busy
-    timeout, PostgreSQL checks pooled connections before use."""
+    timeout and serialised transactions, PostgreSQL checks pooled connections before use."""
     kwargs: dict[str, Any] = {}
     if url.startswith("sqlite"):
-        kwargs = {"connect_args": {"timeout": SQLITE_BUSY_TIMEOUT_S}}
+        # isolation_level None: the "begin" listener, not pysqlite, opens transactions
+        kwargs = {"connect_args": {"timeout": SQLITE_BUSY_TIMEOUT_S, "isolation_level": None}}
     else:
         kwargs = {"pool_pre_ping": True}
         if url.startswith("postgresql"):
             kwargs["connect_args"] = {"application_name": APPLICATION_NAME}
     for attempt in range(OPEN_ATTEMPTS):
         try:
-            return RetryingRDBStorage(url, engine_kwargs=kwargs)
+            storage = RetryingRDBStorage(url, engine_kwargs=kwargs)
         except Exception as exc:
             # two processes creating a fresh database race on its schema, or the connection
             # dropped while checking it: try again
@@ -140,6 +163,9 @@ def open_storage(url: str) -> optuna.storages.RDBStorage:
                 time.sleep(0.2 * (attempt + 1))
                 continue
             raise StoreError(describe_failure(url, exc)) from None
+        if url.startswith("sqlite"):
+            _serialise_sqlite(storage)
+        return storage
     raise AssertionError("unreachable")
 
 
@@ -201,19 +227,22 @@ def load_study(name: str, storage: optuna.storages.BaseStorage) -> tuple[optuna.
     return study, spec
 
 
+# the params of an enqueued (grid or guideline) trial
+QUEUED: dict[str, BaseDistribution] = {
+    "bonus_weight": WIDE,
+    "distance_weight": WIDE,
+    "effort_weight": WIDE,
+    "distance_kind": CategoricalDistribution(DISTANCE_KINDS),
+    "effort_model": CategoricalDistribution(EFFORT_MODELS),
+    "seed": optuna.distributions.IntDistribution(-(2**31), 2**31),
+}
+
+
 def distributions(spec: SweepSpec) -> dict[str, BaseDistribution]:
     """The distributions of a trial's params; the same for every trial of a study."""
     if spec.search in ("grid", "guideline"):
-        dists: dict[str, BaseDistribution] = {
-            "bonus_weight": WIDE,
-            "distance_weight": WIDE,
-            "effort_weight": WIDE,
-            "distance_kind": CategoricalDistribution(DISTANCE_KINDS),
-            "effort_model": CategoricalDistribution(EFFORT_MODELS),
-        }
-        dists["seed"] = optuna.distributions.IntDistribution(-(2**31), 2**31)
-        return dists
-    dists = {}
+        return dict(QUEUED)
+    dists: dict[str, BaseDistribution] = {}
     for field in REWARD_FIELDS:
         axis = getattr(spec.reward, field)
         if isinstance(axis, LogUniform):
@@ -230,23 +259,48 @@ def distributions(spec: SweepSpec) -> dict[str, BaseDistribution]:
     return dists
 
 
+def rdb(study: optuna.Study) -> optuna.storages.RDBStorage:
+    """The RDB storage under a study (Optuna wraps it in a cache)."""
+    return getattr(study._storage, "_backend", study._storage)
+
+
 def enqueue(study: optuna.Study, trials: list[TrialConfig], **attrs: Any) -> int:
-    """Enqueue trials not yet in the study (skip-if-exists); returns how many were added.
+    """Enqueue trials not yet in the study; returns how many were added.
 
     A trial that only ever FAILed (a worker that died more often than Ray retries, a driver
     killed while re-enqueueing it) counts as not yet in the study, so `resume` runs it again;
-    one that is complete, pruned, running or waiting is never enqueued twice.
-    `attrs` are extra user attributes of the new trials (the guideline tuner's round)."""
-    known = {key(t) for t in study.get_trials(deepcopy=False) if t.state != TrialState.FAIL}
-    added = 0
-    for trial in trials:
-        if trial.key in known:
-            continue
-        study.enqueue_trial(
-            trial.params, user_attrs={"config_id": trial.config_id, "seed": trial.seed, **attrs}
-        )
-        added += 1
-    return added
+    one that is complete, pruned, running or waiting is never enqueued twice, also when several
+    drivers enqueue at once (the check and the inserts are one transaction under the study's
+    lock). `attrs` are extra user attributes of the new trials (the guideline tuner's round)."""
+    rows = [
+        (t.params, {"config_id": t.config_id, "seed": t.seed, "reward": t.reward, **attrs})
+        for t in trials
+    ]
+    return len(enqueue_rows(study, rows, QUEUED))
+
+
+def enqueue_rows(
+    study: optuna.Study,
+    rows: list[tuple[dict[str, Any], dict[str, Any]]],
+    dists: dict[str, BaseDistribution],
+) -> list[int]:
+    """Enqueue (params, user attrs) rows in one transaction, skipping any whose (config_id,
+    seed) a trial that is not FAIL already has (and repeats within `rows`). Returns the new
+    trial ids."""
+
+    def insert(storage: optuna.storages.RDBStorage) -> list[int]:
+        with sql.study_lock(storage, study._study_id) as conn:
+            known = sql.known_keys(conn, study._study_id)
+            new = []
+            for params, attrs in rows:
+                k = (attrs["config_id"], int(attrs["seed"])) if "config_id" in attrs else None
+                if k is None or k not in known:
+                    new.append((params, attrs))
+                if k is not None:
+                    known.add(k)
+            return sql.insert_waiting(conn, study._study_id, new, dists)
+
+    return retrying("enqueue", insert)(rdb(study))
 
 
 def key(trial: FrozenTrial) -> tuple[str, int] | None:
@@ -257,11 +311,9 @@ def key(trial: FrozenTrial) -> tuple[str, int] | None:
 
 
 def counts(study: optuna.Study) -> dict[str, int]:
-    """Trials by state, lower-case state names."""
-    result = {s.name.lower(): 0 for s in TrialState}
-    for t in study.get_trials(deepcopy=False):
-        result[t.state.name.lower()] += 1
-    return result
+    """Trials by state, lower-case state names (one GROUP BY, not a read of every trial)."""
+    found = retrying("counts", sql.state_counts)(rdb(study), study._study_id)
+    return {s.name.lower(): found.get(s.name, 0) for s in TrialState}
 
 
 ARTIFACT_STORE = "optuna-artifacts"  # folder under the artifacts root that the dashboard serves
@@ -294,5 +346,6 @@ def trial_record(trial: FrozenTrial) -> dict[str, Any]:
         "steps": attrs.get("steps"),
         "wall_s": attrs.get("wall_s"),
         "node": attrs.get("node"),
-        "fail_reason": attrs.get("fail_reason"),
+        # a trial taken over while it still finished may carry the reason: not a failure
+        "fail_reason": attrs.get("fail_reason") if trial.state != TrialState.COMPLETE else None,
     }

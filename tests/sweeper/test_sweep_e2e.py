@@ -8,8 +8,8 @@ import time
 
 import optuna
 
-from sweeper.driver import RAY_MAX_RETRIES
 from sweeper.store import open_storage
+from sweeper.tasks import RAY_MAX_RETRIES
 from tests.conftest import ROOT, SWEEPER, run_cli, write_spec
 
 
