@@ -19,10 +19,11 @@ from sweeper import driver, results
 from sweeper.errors import SweeperError
 from sweeper.expand import expand, summary
 from sweeper.guideline import story
+from sweeper.lease import DEFAULT_STALE_AFTER_S, describe_drivers
 from sweeper.service import JOB_ATTR, job_state
 from sweeper.service import cancel as cancel_job
 from sweeper.spec import load_spec, parse_spec
-from sweeper.store import counts, load_study, open_storage, redact
+from sweeper.store import best_value, counts, load_study, open_storage, redact
 
 app = typer.Typer(
     add_completion=False,
@@ -34,6 +35,12 @@ err = Console(stderr=True)
 DEFAULT_STORAGE = "sqlite:///sweeps.db"
 StorageOpt = typer.Option(
     DEFAULT_STORAGE, "--storage", envvar="SWEEPER_STORAGE", help="Optuna RDB storage URL."
+)
+StaleOpt = typer.Option(
+    DEFAULT_STALE_AFTER_S,
+    "--stale-after",
+    min=1,
+    help="Take over (fail, re-enqueue) trials whose heartbeat is older than SECONDS.",
 )
 
 
@@ -87,6 +94,7 @@ def submit(
     cluster: str = typer.Option(
         None, help="Run the driver on the cluster as a Ray Job: http://HEAD:8265."
     ),
+    stale_after: float = StaleOpt,
 ) -> None:
     """Run every trial of a sweep file and record it in the study."""
     if cluster and address:
@@ -104,7 +112,15 @@ def submit(
                 soft_wrap=True,
             )
             return
-        final = driver.submit(spec, storage, address, max_parallel, extend, _progress_printer())
+        final = driver.submit(
+            spec,
+            storage,
+            address,
+            max_parallel,
+            extend,
+            _progress_printer(),
+            stale_after=stale_after,
+        )
     except SweeperError as exc:
         _fail(exc)
     except KeyboardInterrupt:
@@ -119,10 +135,14 @@ def resume(
     storage: str = StorageOpt,
     address: str = typer.Option(None, help="Ray cluster address HOST:PORT."),
     max_parallel: int = typer.Option(None),
+    stale_after: float = StaleOpt,
 ) -> None:
-    """Finish a stored study after a crash or Ctrl-C; finished trials never run again."""
+    """Finish a stored study after a crash or Ctrl-C, or join the drivers running it; finished
+    trials never run again, live drivers' trials are left to them."""
     try:
-        final = driver.resume(study, storage, address, max_parallel, _progress_printer())
+        final = driver.resume(
+            study, storage, address, max_parallel, _progress_printer(), stale_after=stale_after
+        )
     except SweeperError as exc:
         _fail(exc)
     except KeyboardInterrupt:
@@ -200,17 +220,15 @@ def studies(storage: str = StorageOpt) -> None:
 
 @app.command()
 def status(study: str = typer.Argument(None), storage: str = StorageOpt) -> None:
-    """Progress of one study (or all): trials by state, best objective."""
+    """Progress of one study (or all): trials by state, best objective, its drivers (host,
+    pid, last heartbeat, trials held)."""
     try:
         store = open_storage(storage)
         names = [study] if study else [s.study_name for s in store.get_all_studies()]
         for name in names:
             s, spec = load_study(name, store)
             c = {k: v for k, v in counts(s).items() if v}
-            best = max(
-                (t.value for t in s.get_trials(deepcopy=False) if t.value is not None),
-                default=None,
-            )
+            best = best_value(s)
             job = s.user_attrs.get(JOB_ATTR)
             console.print(
                 f"{name} ({spec.task}, {spec.search}): "
@@ -220,6 +238,8 @@ def status(study: str = typer.Argument(None), storage: str = StorageOpt) -> None
                 highlight=False,
                 soft_wrap=True,
             )
+            for line in describe_drivers(s):
+                console.print(f"  {line}", highlight=False, soft_wrap=True)
     except SweeperError as exc:
         _fail(exc)
 

@@ -13,25 +13,28 @@ import logging
 import math
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import optuna
 import ray
-from optuna.trial import TrialState
 
-from sweeper.errors import SpecError
+from sweeper import sql
 from sweeper.expand import expand, trial_for
 from sweeper.lease import DEFAULT_STALE_AFTER_S, Lease, requeue
 from sweeper.spec import SweepSpec
 from sweeper.store import (
     attach_artifacts,
+    best_value,
+    check_same_spec,
     counts,
     create_study,
     distributions,
     enqueue,
     load_study,
     open_storage,
+    rdb,
     save_spec,
     study_exists,
 )
@@ -64,25 +67,6 @@ def trial_dir(spec: SweepSpec, config_id: str, seed: int) -> Path:
     return Path(spec.artifacts).resolve() / spec.study / f"{config_id}-seed{seed}"
 
 
-def check_same_spec(old: SweepSpec, new: SweepSpec, extend: bool) -> None:
-    """Refuse a different spec under an existing study name, unless --extend only adds to it."""
-    a, b = old.model_dump(mode="json"), new.model_dump(mode="json")
-    # where the study is stored is not part of the experiment
-    differ = sorted(k for k in a if a[k] != b[k] and k != "storage")
-    if not differ:
-        return
-    growable = {"reward", "seeds"}
-    if extend and set(differ) <= growable:
-        return
-    shown = "; ".join(f"{k}: stored {a[k]!r}, file {b[k]!r}" for k in differ)
-    hint = (
-        "use --extend to add grid points or seeds"
-        if set(differ) <= growable
-        else "use a new study name (only reward axes and seeds can be extended)"
-    )
-    raise SpecError(f"study {new.study!r} exists with a different spec ({shown}); {hint}")
-
-
 class Driver:
     """Runs one study to completion on Ray, side by side with any other drivers of it."""
 
@@ -107,7 +91,7 @@ class Driver:
         self.trainer = trainer
         self.dists = distributions(spec)
         self.lease = Lease(study, stale_after)
-        self.in_flight: dict[ray.ObjectRef, optuna.trial.Trial] = {}
+        self.in_flight: dict[ray.ObjectRef, Running] = {}
         self.started = time.time()
         self.done_at_start = counts(study)["complete"]
         self.last_recovery = -math.inf
@@ -126,65 +110,59 @@ class Driver:
         made = sum(c.values()) - c["fail"]
         return c["waiting"] > 0 or made < (self.spec.budget or 0)
 
-    def _next_trial(self) -> optuna.trial.Trial | None:
+    def _next_trial(self) -> Running | None:
         """A claimed waiting trial, or (random/TPE) a new one; None when another driver
         claimed the waiting ones first."""
-        tid = self.lease.claim()
-        if tid is not None:
-            trial = optuna.trial.Trial(self.study, tid)
-            self.lease.hold(tid, trial.number)
-            for name, dist in self.dists.items():  # a trial enqueued without its params
-                if name not in trial.params:
-                    trial._suggest(name, dist)
-            return trial
+        got = self.lease.claim()
+        if got is not None:
+            return Running(*got)
         if self.spec.search not in ("random", "tpe"):
             return None
         trial = self.study.ask(fixed_distributions=self.dists)
         self.lease.hold(trial._trial_id, trial.number, new=True)
-        return trial
+        return Running(trial._trial_id, trial.number, dict(trial.user_attrs), trial)
 
     def _dispatch(self) -> bool:
-        trial = self._next_trial()
-        if trial is None:
+        run = self._next_trial()
+        if run is None:
             return False
-        params = dict(trial.params)
-        seed = int(params.pop("seed"))
-        attrs = trial.user_attrs
-        if "reward" in attrs and "config_id" in attrs:
-            config_id, reward = attrs["config_id"], attrs["reward"]
-        else:
-            config = trial_for(self.spec, params, seed)
-            config_id, reward = config.config_id, config.reward
-            trial.set_user_attr("config_id", config_id)
-            trial.set_user_attr("seed", seed)
-            trial.set_user_attr("reward", reward)
-        directory = trial_dir(self.spec, config_id, seed)
+        if not {"config_id", "seed", "reward"} <= set(run.attrs):  # asked, or enqueued by an
+            trial = run.live(self.study)  # older version: the identity comes from its params
+            for name, dist in self.dists.items():
+                if name not in trial.params:
+                    trial._suggest(name, dist)
+            params = dict(trial.params)
+            config = trial_for(self.spec, params, int(params.pop("seed")))
+            run.attrs.update(config_id=config.config_id, seed=config.seed, reward=config.reward)
+            for k in ("config_id", "seed", "reward"):
+                trial.set_user_attr(k, run.attrs[k])
+        seed = int(run.attrs["seed"])
+        directory = trial_dir(self.spec, run.attrs["config_id"], seed)
         ref = run_remote.options(
             num_cpus=self.spec.resources.cpus, num_gpus=self.spec.resources.gpus
         ).remote(
             self.spec_dict,
-            reward,
+            run.attrs["reward"],
             seed,
             str(directory),
             self.storage_url,
-            trial._trial_id,
+            run.trial_id,
             self.trainer,
         )
-        self.in_flight[ref] = trial
+        self.in_flight[ref] = run
         return True
 
-    def _tell(self, trial: optuna.trial.Trial, result: dict[str, Any]) -> None:
+    def _tell(self, run: Running, result: dict[str, Any]) -> None:
         try:
-            _record_result(self.study, self.spec, trial, result)
-        except optuna.exceptions.UpdateFinishedTrialError:
-            log.warning(
-                "trial %d was taken over by another driver (no heartbeat for %g s); its "
-                "result is dropped, the re-enqueued trial continues from its checkpoint",
-                trial.number,
-                self.lease.stale_after,
-            )
+            if not _record_result(self.study, self.spec, run, result):
+                log.warning(
+                    "trial %d was taken over by another driver (no heartbeat for %g s); its "
+                    "result is dropped, the re-enqueued trial continues from its checkpoint",
+                    run.number,
+                    self.lease.stale_after,
+                )
         finally:
-            self.lease.release(trial._trial_id)
+            self.lease.release(run.trial_id)
 
     def _report(self, c: dict[str, int]) -> None:
         if not self.progress:
@@ -257,12 +235,12 @@ class Driver:
                 if ready:  # and any others that finished meanwhile
                     ready, _ = ray.wait(refs, num_returns=len(refs), timeout=0)
                 for ref in ready:
-                    trial = self.in_flight.pop(ref)
+                    run = self.in_flight.pop(ref)
                     try:
                         result = ray.get(ref)
                     except Exception as exc:  # the worker died more often than retried
                         result = {"state": "fail", "reason": f"worker failed: {exc}"[:500]}
-                    self._tell(trial, result)
+                    self._tell(run, result)
         except KeyboardInterrupt:
             self.interrupt()
             raise
@@ -272,49 +250,60 @@ class Driver:
 
     def _stopped(self) -> bool:
         """Whether a trial reached the sweep's stop_at (no new trial starts then)."""
-        return self.stop_at is not None and _best(self.study) >= self.stop_at
+        if self.stop_at is None:
+            return False
+        best = best_value(self.study)
+        return best is not None and best >= self.stop_at
 
     def interrupt(self) -> None:
         """Stop running trials; mark them so that resume runs them again (from checkpoints)."""
-        for ref, trial in self.in_flight.items():
+        for ref, run in self.in_flight.items():
             ray.cancel(ref, force=True)
-            try:
-                trial.set_user_attr("fail_reason", "interrupted by the user; re-enqueued")
-                frozen = self.study.tell(trial, state=TrialState.FAIL)
-            except optuna.exceptions.UpdateFinishedTrialError:
-                continue  # already taken over by another driver
-            requeue(self.study, frozen)
+            reason = {"fail_reason": "interrupted by the user; re-enqueued"}
+            if sql.finish(rdb(self.study), run.trial_id, "FAIL", None, reason, []):
+                requeue(self.study, rdb(self.study).get_trial(run.trial_id))
+            self.lease.release(run.trial_id)
         self.in_flight.clear()
 
 
-def _best(study: optuna.Study) -> float:
-    """The best objective so far (one indexed query), -inf before any trial completed."""
-    try:
-        return float(study.best_value)
-    except ValueError:
-        return -math.inf
+@dataclass
+class Running:
+    """A trial this driver holds: its id, number and user attributes."""
+
+    trial_id: int
+    number: int
+    attrs: dict[str, Any]
+    trial: optuna.trial.Trial | None = None
+
+    def live(self, study: optuna.Study) -> optuna.trial.Trial:
+        """The Optuna trial (built when needed: it reads the whole trial back)."""
+        if self.trial is None:
+            self.trial = optuna.trial.Trial(study, self.trial_id)
+        return self.trial
 
 
 def _record_result(
-    study: optuna.Study, spec: SweepSpec, trial: optuna.trial.Trial, result: dict[str, Any]
-) -> None:
-    """Write a trial's result to the study and finish it."""
+    study: optuna.Study, spec: SweepSpec, run: Running, result: dict[str, Any]
+) -> bool:
+    """Write a trial's result to the study and finish it, in one transaction; False when it
+    was no longer RUNNING (taken over by another driver)."""
     state = result.get("state")
-    if state == "complete":
-        for field in RESULT_FIELDS:
-            trial.set_user_attr(field, result[field])
-        art = result["artifacts"]
-        attach_artifacts(trial, [art["evaluation"], art["model"]], spec.artifacts)
-        for step, value in result["curve"]:
-            if not math.isnan(value):
-                trial.report(value, int(step))
-        study.tell(trial, result["objective"])
-    elif state == "pruned":
-        trial.set_user_attr("fail_reason", result["reason"])
-        study.tell(trial, state=TrialState.PRUNED)
-    else:
-        trial.set_user_attr("fail_reason", result.get("reason", "unknown error"))
-        study.tell(trial, state=TrialState.FAIL)
+    objective = result.get("objective")
+    if state == "complete" and not (
+        isinstance(objective, (int, float)) and math.isfinite(objective)
+    ):
+        state, result = "fail", {"reason": f"the objective is {objective!r}, not a number"}
+    if state != "complete":
+        name = "PRUNED" if state == "pruned" else "FAIL"
+        reason = {"fail_reason": result.get("reason", "unknown error")}
+        return sql.finish(rdb(study), run.trial_id, name, None, reason, [])
+    art = result["artifacts"]
+    files = [f for f in (art["evaluation"], art["model"]) if Path(f).is_file()]
+    if files:  # for optuna-dashboard
+        attach_artifacts(run.live(study), files, spec.artifacts)
+    attrs = {field: result[field] for field in RESULT_FIELDS}
+    curve = [(int(step), float(v)) for step, v in result["curve"]]
+    return sql.finish(rdb(study), run.trial_id, "COMPLETE", objective, attrs, curve)
 
 
 def submit(

@@ -77,12 +77,15 @@ class Lease:
             self._thread.join(timeout=30)
         self._record(ended="stopped")
 
-    def claim(self, limit: int = 8) -> int | None:
-        """Claim one waiting trial (the first of `limit` that no other driver took first)."""
+    def claim(self, limit: int = 8) -> tuple[int, int, dict[str, Any]] | None:
+        """Claim one waiting trial (the first of `limit` that no other driver took first) and
+        hold it: its id, number and user attributes."""
         sid = self.study._study_id
         for tid in retrying("waiting", sql.waiting_ids)(self.storage, sid, limit):
-            if retrying("claim", sql.claim)(self.storage, tid):
-                return tid
+            got = retrying("claim", sql.claim)(self.storage, tid)
+            if got is not None:
+                self.hold(tid, got[0])
+                return tid, got[0], got[1]
         return None
 
     def hold(self, trial_id: int, number: int, new: bool = False) -> None:
@@ -101,8 +104,7 @@ class Lease:
         returns the numbers of those this driver took over."""
         sid = self.study._study_id
         reason = (
-            f"its driver sent no heartbeat for {self.stale_after:g} s (--stale-after); "
-            "re-enqueued"
+            f"its driver sent no heartbeat for {self.stale_after:g} s (--stale-after); re-enqueued"
         )
         taken = []
         for tid in retrying("stale", sql.stale_running)(self.storage, sid, self.stale_after):
@@ -160,4 +162,26 @@ def drivers(study: optuna.Study, live_only: bool = True) -> dict[str, dict[str, 
     }
 
 
-__all__ = ["DEFAULT_STALE_AFTER_S", "Lease", "drivers", "identity", "requeue"]
+def describe_drivers(study: optuna.Study) -> list[str]:
+    """One line per live driver of a study: host, pid, last heartbeat, trials held."""
+    lines = []
+    for rec in sorted(drivers(study).values(), key=lambda r: r["started"]):
+        age = time.time() - rec["heartbeat"]
+        late = " (late: presumed dead)" if age > rec["stale_after"] else ""
+        held = rec["trials"]
+        shown = ", ".join(map(str, held[:10])) + (", ..." if len(held) > 10 else "")
+        lines.append(
+            f"driver {rec['host']} pid {rec['pid']}: last heartbeat {age:.0f} s ago{late}, "
+            f"holds {len(held)} trial(s)" + (f" ({shown})" if held else "")
+        )
+    return lines
+
+
+__all__ = [
+    "DEFAULT_STALE_AFTER_S",
+    "Lease",
+    "describe_drivers",
+    "drivers",
+    "identity",
+    "requeue",
+]

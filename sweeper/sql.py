@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import math
 from collections.abc import Iterator
 from datetime import datetime, timedelta
 from typing import Any
@@ -180,23 +181,26 @@ def _beat(conn: Connection, trial_id: int) -> None:
     )
 
 
-def _set_attr(conn: Connection, trial_id: int, key: str, value: Any) -> None:
+def _set_attrs(conn: Connection, trial_id: int, attrs: dict[str, Any]) -> None:
+    """Upsert a trial's user attributes (two statements)."""
     conn.execute(
-        text('DELETE FROM trial_user_attributes WHERE trial_id = :t AND "key" = :k'),
-        {"t": trial_id, "k": key},
+        text(
+            'DELETE FROM trial_user_attributes WHERE trial_id = :t AND "key" IN :keys'
+        ).bindparams(bindparam("keys", expanding=True)),
+        {"t": trial_id, "keys": list(attrs)},
     )
     conn.execute(
         text(
-            'INSERT INTO trial_user_attributes (trial_id, "key", value_json) '
-            "VALUES (:t, :k, :v)"
+            'INSERT INTO trial_user_attributes (trial_id, "key", value_json) VALUES (:t, :k, :v)'
         ),
-        {"t": trial_id, "k": key, "v": json.dumps(value)},
+        [{"t": trial_id, "k": k, "v": json.dumps(v)} for k, v in attrs.items()],
     )
 
 
-def claim(storage: Storage, trial_id: int) -> bool:
-    """Move a WAITING trial to RUNNING with a fresh heartbeat, in one transaction; False when
-    another driver claimed it first (one conditional UPDATE decides)."""
+def claim(storage: Storage, trial_id: int) -> tuple[int, dict[str, Any]] | None:
+    """Move a WAITING trial to RUNNING with a fresh heartbeat, in one transaction; returns
+    its number and user attributes, or None when another driver claimed it first (one
+    conditional UPDATE decides)."""
     now = bindparam("now", type_=DateTime)
     with storage.engine.begin() as conn:
         done = conn.execute(
@@ -207,8 +211,85 @@ def claim(storage: Storage, trial_id: int) -> bool:
             {"t": trial_id, "now": datetime.now()},
         )
         if done.rowcount != 1:
-            return False
+            return None
         _beat(conn, trial_id)
+        number = conn.execute(
+            text("SELECT number FROM trials WHERE trial_id = :t"), {"t": trial_id}
+        ).scalar_one()
+        rows = conn.execute(
+            text('SELECT "key", value_json FROM trial_user_attributes WHERE trial_id = :t'),
+            {"t": trial_id},
+        )
+        return int(number), {k: json.loads(v) for k, v in rows}
+
+
+FINISHED = {"COMPLETE", "PRUNED", "FAIL"}
+
+
+def _value_type(value: float) -> str:
+    return {math.inf: "INF_POS", -math.inf: "INF_NEG"}.get(value, "FINITE")
+
+
+def finish(
+    storage: Storage,
+    trial_id: int,
+    state: str,
+    value: float | None,
+    attrs: dict[str, Any],
+    curve: list[tuple[int, float]],
+) -> bool:
+    """Write a trial's result (user attrs, curve as intermediate values, objective) and move
+    it to `state`, in one transaction, only while it is RUNNING: False, and nothing written,
+    when it is not (another driver took it over). What `set_user_attr`, `report` and `tell`
+    do in ~15 transactions, each reading the whole trial back."""
+    if state not in FINISHED:
+        raise ValueError(f"state {state!r}: expected one of {sorted(FINISHED)}")
+    now = bindparam("now", type_=DateTime)
+    with storage.engine.begin() as conn:
+        done = conn.execute(
+            text(
+                f"UPDATE trials SET state = '{state}', datetime_complete = :now "
+                "WHERE trial_id = :t AND state = 'RUNNING'"
+            ).bindparams(now),
+            {"t": trial_id, "now": datetime.now()},
+        )
+        if done.rowcount != 1:
+            return False
+        if attrs:
+            _set_attrs(conn, trial_id, attrs)
+        if value is not None:
+            conn.execute(
+                text(
+                    "INSERT INTO trial_values (trial_id, objective, value, value_type) "
+                    "VALUES (:t, 0, :v, :vt)"
+                ),
+                {
+                    "t": trial_id,
+                    "v": value if math.isfinite(value) else None,
+                    "vt": _value_type(value),
+                },
+            )
+        points = [(int(step), v) for step, v in curve if not math.isnan(v)]
+        if points:
+            conn.execute(
+                text("DELETE FROM trial_intermediate_values WHERE trial_id = :t"),
+                {"t": trial_id},
+            )
+            conn.execute(
+                text(
+                    "INSERT INTO trial_intermediate_values (trial_id, step, intermediate_value,"
+                    " intermediate_value_type) VALUES (:t, :s, :v, :vt)"
+                ),
+                [
+                    {
+                        "t": trial_id,
+                        "s": step,
+                        "v": v if math.isfinite(v) else None,
+                        "vt": _value_type(v),
+                    }
+                    for step, v in points
+                ],
+            )
         return True
 
 
@@ -225,8 +306,7 @@ def renew(storage: Storage, trial_ids: list[int]) -> None:
     with storage.engine.begin() as conn:
         conn.execute(
             text(
-                "UPDATE trial_heartbeats SET heartbeat = CURRENT_TIMESTAMP "
-                "WHERE trial_id IN :ids"
+                "UPDATE trial_heartbeats SET heartbeat = CURRENT_TIMESTAMP WHERE trial_id IN :ids"
             ).bindparams(bindparam("ids", expanding=True)),
             {"ids": list(trial_ids)},
         )
@@ -246,13 +326,14 @@ def fail_if_stale(storage: Storage, trial_id: int, stale_after: float, reason: s
         params = {"t": trial_id, "now": datetime.now(), **_stale_params(stale_after)}
         if conn.execute(query, params).rowcount != 1:
             return False
-        _set_attr(conn, trial_id, "fail_reason", reason)
+        _set_attrs(conn, trial_id, {"fail_reason": reason})
         return True
 
 
 __all__ = [
     "claim",
     "fail_if_stale",
+    "finish",
     "renew",
     "stale_running",
     "start_heartbeat",

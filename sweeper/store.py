@@ -23,7 +23,7 @@ from sqlalchemy.engine import make_url
 
 from envs.rewards import DISTANCE_KINDS, EFFORT_MODELS
 from sweeper import sql
-from sweeper.errors import StoreError
+from sweeper.errors import SpecError, StoreError
 from sweeper.expand import REWARD_FIELDS, TrialConfig
 from sweeper.spec import Choice, LogUniform, SweepSpec, Uniform, parse_spec
 
@@ -238,6 +238,25 @@ QUEUED: dict[str, BaseDistribution] = {
 }
 
 
+def check_same_spec(old: SweepSpec, new: SweepSpec, extend: bool) -> None:
+    """Refuse a different spec under an existing study name, unless --extend only adds to it."""
+    a, b = old.model_dump(mode="json"), new.model_dump(mode="json")
+    # where the study is stored is not part of the experiment
+    differ = sorted(k for k in a if a[k] != b[k] and k != "storage")
+    if not differ:
+        return
+    growable = {"reward", "seeds"}
+    if extend and set(differ) <= growable:
+        return
+    shown = "; ".join(f"{k}: stored {a[k]!r}, file {b[k]!r}" for k in differ)
+    hint = (
+        "use --extend to add grid points or seeds"
+        if set(differ) <= growable
+        else "use a new study name (only reward axes and seeds can be extended)"
+    )
+    raise SpecError(f"study {new.study!r} exists with a different spec ({shown}); {hint}")
+
+
 def distributions(spec: SweepSpec) -> dict[str, BaseDistribution]:
     """The distributions of a trial's params; the same for every trial of a study."""
     if spec.search in ("grid", "guideline"):
@@ -314,6 +333,14 @@ def counts(study: optuna.Study) -> dict[str, int]:
     """Trials by state, lower-case state names (one GROUP BY, not a read of every trial)."""
     found = retrying("counts", sql.state_counts)(rdb(study), study._study_id)
     return {s.name.lower(): found.get(s.name, 0) for s in TrialState}
+
+
+def best_value(study: optuna.Study) -> float | None:
+    """The best objective so far (one indexed query, not a read of every trial)."""
+    try:
+        return float(study.best_value)
+    except ValueError:  # no trial completed yet
+        return None
 
 
 ARTIFACT_STORE = "optuna-artifacts"  # folder under the artifacts root that the dashboard serves

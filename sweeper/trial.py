@@ -53,6 +53,8 @@ def ppo_defaults(model: Any) -> dict[str, Any]:
     """PPO's default hyperparameters for a model (a built-in name, or anything else)."""
     key = model if isinstance(model, str) else None
     return {**PPO_DEFAULTS, **MODEL_PPO_DEFAULTS.get(key, {})}
+
+
 CHECKPOINT = "checkpoint.zip"
 CURVE = "curve.json"
 ATTEMPTS = "attempts.json"
