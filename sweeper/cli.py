@@ -40,7 +40,8 @@ StaleOpt = typer.Option(
     DEFAULT_STALE_AFTER_S,
     "--stale-after",
     min=1,
-    help="Take over (fail, re-enqueue) trials whose heartbeat is older than SECONDS.",
+    help="Take over (fail, re-enqueue) trials whose heartbeat is older than SECONDS (give "
+    "every driver of a study the same value).",
 )
 
 

@@ -154,7 +154,7 @@ class Driver:
 
     def _tell(self, run: Running, result: dict[str, Any]) -> None:
         try:
-            if not _record_result(self.study, self.spec, run, result):
+            if not _record_result(self.study, self.spec, run, result, self.lease.name):
                 log.warning(
                     "trial %d was taken over by another driver (no heartbeat for %g s); its "
                     "result is dropped, the re-enqueued trial continues from its checkpoint",
@@ -283,10 +283,10 @@ class Running:
 
 
 def _record_result(
-    study: optuna.Study, spec: SweepSpec, run: Running, result: dict[str, Any]
+    study: optuna.Study, spec: SweepSpec, run: Running, result: dict[str, Any], by: str
 ) -> bool:
-    """Write a trial's result to the study and finish it, in one transaction; False when it
-    was no longer RUNNING (taken over by another driver)."""
+    """Write a trial's result (and `by`, the driver that ran it) to the study and finish it,
+    in one transaction; False when it was no longer RUNNING (taken over by another driver)."""
     state = result.get("state")
     objective = result.get("objective")
     if state == "complete" and not (
@@ -301,7 +301,7 @@ def _record_result(
     files = [f for f in (art["evaluation"], art["model"]) if Path(f).is_file()]
     if files:  # for optuna-dashboard
         attach_artifacts(run.live(study), files, spec.artifacts)
-    attrs = {field: result[field] for field in RESULT_FIELDS}
+    attrs = {field: result[field] for field in RESULT_FIELDS} | {"driver": by}
     curve = [(int(step), float(v)) for step, v in result["curve"]]
     return sql.finish(rdb(study), run.trial_id, "COMPLETE", objective, attrs, curve)
 

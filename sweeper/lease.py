@@ -58,7 +58,8 @@ class Lease:
         self.stale_after = stale_after
         self.interval = heartbeat_interval(stale_after)
         self.host, self.pid = socket.gethostname(), os.getpid()
-        self.key = f"{DRIVER_PREFIX}{self.host}:{self.pid}:{uuid.uuid4().hex[:6]}"
+        self.name = f"{self.host}:{self.pid}"  # recorded with the trials it ran
+        self.key = f"{DRIVER_PREFIX}{self.name}:{uuid.uuid4().hex[:6]}"
         self.held: dict[int, int] = {}  # trial id -> number
         self.started = time.time()
         self._lock = threading.Lock()

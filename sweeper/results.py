@@ -10,7 +10,7 @@ from typing import Any
 import optuna
 
 from sweeper.errors import SweeperError
-from sweeper.store import trial_record
+from sweeper.store import records as all_records
 
 ALLOWED = (
     ast.Expression,
@@ -72,7 +72,7 @@ def matches(code: Any, expr: str, record: dict[str, Any]) -> bool:
 
 
 def trials(study: optuna.Study, where: str | None = None) -> list[dict[str, Any]]:
-    records = [trial_record(t) for t in study.get_trials(deepcopy=False)]
+    records = all_records(study)
     if where:
         code = compile_where(where)
         records = [r for r in records if matches(code, where, r)]

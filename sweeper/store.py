@@ -358,21 +358,45 @@ def attach_artifacts(trial: optuna.trial.Trial, files: list[str], artifacts_root
             upload_artifact(artifact_store=store, file_path=path, study_or_trial=trial)
 
 
+RECORD_ATTRS = (
+    "config_id",
+    "seed",
+    "metrics",
+    "diagnostics",
+    "steps",
+    "wall_s",
+    "node",
+    "fail_reason",
+)
+
+
 def trial_record(trial: FrozenTrial) -> dict[str, Any]:
     """A trial as `sweeper results --format json` prints it."""
-    attrs = trial.user_attrs
+    return record(trial.number, trial.state.name, trial.value, trial.params, trial.user_attrs)
+
+
+def record(
+    number: int, state: str, value: float | None, params: dict[str, Any], attrs: dict[str, Any]
+) -> dict[str, Any]:
+    """A trial's record from its number, state name, objective, params and user attrs."""
     return {
-        "number": trial.number,
-        "state": trial.state.name,
+        "number": number,
+        "state": state,
         "config_id": attrs.get("config_id"),
         "seed": attrs.get("seed"),
-        "params": {k: v for k, v in trial.params.items() if k != "seed"},
-        "objective": trial.value,
+        "params": {k: v for k, v in params.items() if k != "seed"},
+        "objective": value,
         "metrics": attrs.get("metrics", {}),
         "diagnostics": attrs.get("diagnostics", {}),
         "steps": attrs.get("steps"),
         "wall_s": attrs.get("wall_s"),
         "node": attrs.get("node"),
         # a trial taken over while it still finished may carry the reason: not a failure
-        "fail_reason": attrs.get("fail_reason") if trial.state != TrialState.COMPLETE else None,
+        "fail_reason": attrs.get("fail_reason") if state != "COMPLETE" else None,
     }
+
+
+def records(study: optuna.Study) -> list[dict[str, Any]]:
+    """Every trial's record, read with a few queries (not Optuna's full trials)."""
+    rows = retrying("records", sql.study_rows)(rdb(study), study._study_id, RECORD_ATTRS)
+    return [record(*row) for row in rows]

@@ -38,7 +38,11 @@ def fingertip_path(model: mujoco.MjModel, excitations: np.ndarray) -> np.ndarray
 def test_fast_model_has_the_options_it_claims():
     fast, reference = compiled("mobl26"), compiled("mobl26_reference")
     assert (fast.nq, fast.nv, fast.nu, fast.ntendon, fast.nwrap, fast.neq) == (
-        reference.nq, reference.nv, reference.nu, reference.ntendon, reference.nwrap,
+        reference.nq,
+        reference.nv,
+        reference.nu,
+        reference.ntendon,
+        reference.nwrap,
         reference.neq,
     )
     assert fast.nsite < reference.nsite / 5  # only the sites tendons pass, and the fingertip

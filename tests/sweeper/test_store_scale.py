@@ -1,0 +1,77 @@
+"""The store's thin SQL (sweeper.sql) against Optuna's own API, on SQLite and PostgreSQL."""
+
+import time
+
+import optuna
+import pytest
+from optuna.trial import TrialState
+
+from sweeper import sql
+from sweeper.expand import expand
+from sweeper.lease import Lease
+from sweeper.spec import parse_spec
+from sweeper.store import counts, create_study, enqueue, open_storage, rdb, records, trial_record
+from tests.conftest import PG
+
+
+@pytest.fixture(params=["sqlite", "postgresql"])
+def study(request, tmp_path):
+    name = "scale" if request.param == "sqlite" else request.getfixturevalue("pg_study")
+    url = f"sqlite:///{tmp_path / 's.db'}" if request.param == "sqlite" else PG
+    spec = parse_spec(
+        {"study": name, "task": "pointing", "reward": {"bonus_weight": [0, 1, 2]}, "seeds": [0, 1]}
+    )
+    s = create_study(spec, open_storage(url))
+    s.spec = spec
+    return s
+
+
+def test_enqueue_twice_is_a_no_op_and_failed_trials_come_back(study):
+    grid = expand(study.spec)
+    assert enqueue(study, grid) == 6 and enqueue(study, grid + grid) == 0
+    first = study.get_trials()[0]
+    assert first.params["bonus_weight"] == 0.0 and first.system_attrs["fixed_params"]
+    assert first.user_attrs["reward"] == grid[0].reward
+    rdb(study).set_trial_state_values(first._trial_id, TrialState.RUNNING)
+    rdb(study).set_trial_state_values(first._trial_id, TrialState.FAIL)
+    assert enqueue(study, grid) == 1  # only the one that only ever failed
+    assert counts(study) | {} == {
+        "running": 0,
+        "complete": 0,
+        "pruned": 0,
+        "fail": 1,
+        "waiting": 6,
+    }
+
+
+def test_a_trial_is_claimed_once_and_finished_only_while_running(study):
+    enqueue(study, expand(study.spec))
+    storage = rdb(study)
+    tid = sql.waiting_ids(storage, study._study_id, 1)[0]
+    number, attrs = sql.claim(storage, tid)
+    assert sql.claim(storage, tid) is None and attrs["seed"] == 0
+    curve = [(1024, 0.5), (2048, float("nan"))]
+    assert sql.finish(storage, tid, "COMPLETE", 0.75, {"metrics": {"success_rate": 0.75}}, curve)
+    assert not sql.finish(storage, tid, "FAIL", None, {"fail_reason": "late"}, [])
+    t = storage.get_trial(tid)
+    assert t.state == TrialState.COMPLETE and t.value == 0.75 and t.number == number
+    assert t.intermediate_values == {1024: 0.5} and "fail_reason" not in t.user_attrs
+    assert records(study) == [trial_record(t) for t in study.get_trials()]
+
+
+def test_only_a_stale_heartbeat_lets_another_driver_take_a_trial_over(study):
+    enqueue(study, expand(study.spec))
+    owner, other = Lease(study, stale_after=60), Lease(study, stale_after=1.5)
+    tid, number, _ = owner.claim()
+    assert other.recover() == []  # a fresh heartbeat
+    time.sleep(3.2)  # SQLite's clock has whole seconds
+    assert other.recover() == [number]
+    assert storage_state(study, tid) == TrialState.FAIL
+    retry = [t for t in study.get_trials() if t.user_attrs.get("retry_of") == number]
+    assert len(retry) == 1 and retry[0].state == TrialState.WAITING
+    assert not sql.finish(rdb(study), tid, "COMPLETE", 1.0, {}, [])  # the owner comes back
+    assert enqueue(study, expand(study.spec)) == 0
+
+
+def storage_state(study: optuna.Study, trial_id: int) -> TrialState:
+    return rdb(study).get_trial(trial_id).state
