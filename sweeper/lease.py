@@ -78,16 +78,13 @@ class Lease:
             self._thread.join(timeout=30)
         self._record(ended="stopped")
 
-    def claim(self, limit: int = 8) -> tuple[int, int, dict[str, Any]] | None:
-        """Claim one waiting trial (the first of `limit` that no other driver took first) and
-        hold it: its id, number and user attributes."""
-        sid = self.study._study_id
-        for tid in retrying("waiting", sql.waiting_ids)(self.storage, sid, limit):
-            got = retrying("claim", sql.claim)(self.storage, tid)
-            if got is not None:
-                self.hold(tid, got[0])
-                return tid, got[0], got[1]
-        return None
+    def claim(self) -> tuple[int, int, dict[str, Any]] | None:
+        """Claim the first waiting trial and hold it: its id, number and user attributes;
+        None when none is waiting."""
+        got = retrying("claim", sql.claim)(self.storage, self.study._study_id)
+        if got is not None:
+            self.hold(got[0], got[1])
+        return got
 
     def hold(self, trial_id: int, number: int, new: bool = False) -> None:
         """Count a trial as held; `new`: one `ask` created, which has no heartbeat yet."""

@@ -52,19 +52,6 @@ def state_counts(storage: Storage, study_id: int) -> dict[str, int]:
         return {str(getattr(state, "name", state)): int(n) for state, n in rows}
 
 
-def waiting_ids(storage: Storage, study_id: int, limit: int) -> list[int]:
-    """The first `limit` waiting trials of a study, in queue (number) order."""
-    with storage.engine.connect() as conn:
-        rows = conn.execute(
-            text(
-                "SELECT trial_id FROM trials WHERE study_id = :s AND state = 'WAITING' "
-                "ORDER BY number LIMIT :n"
-            ),
-            {"s": study_id, "n": limit},
-        )
-        return [int(r[0]) for r in rows]
-
-
 def known_keys(conn: Connection, study_id: int) -> set[Key]:
     """(config_id, seed) of the study's trials that are not FAIL (one read of two attrs)."""
     rows = conn.execute(
@@ -232,53 +219,51 @@ def stale_running(storage: Storage, study_id: int, stale_after: float) -> list[i
 
 
 def _beat(conn: Connection, trial_id: int) -> None:
-    conn.execute(text("DELETE FROM trial_heartbeats WHERE trial_id = :t"), {"t": trial_id})
     conn.execute(
-        text("INSERT INTO trial_heartbeats (trial_id, heartbeat) VALUES (:t, CURRENT_TIMESTAMP)"),
+        text(
+            "INSERT INTO trial_heartbeats (trial_id, heartbeat) VALUES (:t, CURRENT_TIMESTAMP) "
+            "ON CONFLICT (trial_id) DO UPDATE SET heartbeat = CURRENT_TIMESTAMP"
+        ),
         {"t": trial_id},
     )
 
 
 def _set_attrs(conn: Connection, trial_id: int, attrs: dict[str, Any]) -> None:
-    """Upsert a trial's user attributes (two statements)."""
+    """Upsert a trial's user attributes (one statement)."""
     conn.execute(
         text(
-            'DELETE FROM trial_user_attributes WHERE trial_id = :t AND "key" IN :keys'
-        ).bindparams(bindparam("keys", expanding=True)),
-        {"t": trial_id, "keys": list(attrs)},
-    )
-    conn.execute(
-        text(
-            'INSERT INTO trial_user_attributes (trial_id, "key", value_json) VALUES (:t, :k, :v)'
+            'INSERT INTO trial_user_attributes (trial_id, "key", value_json) VALUES (:t, :k, :v) '
+            'ON CONFLICT (trial_id, "key") DO UPDATE SET value_json = excluded.value_json'
         ),
         [{"t": trial_id, "k": k, "v": json.dumps(v)} for k, v in attrs.items()],
     )
 
 
-def claim(storage: Storage, trial_id: int) -> tuple[int, dict[str, Any]] | None:
-    """Move a WAITING trial to RUNNING with a fresh heartbeat, in one transaction; returns
-    its number and user attributes, or None when another driver claimed it first (one
-    conditional UPDATE decides)."""
+def claim(storage: Storage, study_id: int) -> tuple[int, int, dict[str, Any]] | None:
+    """Move the study's first WAITING trial to RUNNING with a fresh heartbeat, in one
+    transaction; returns its id, number and user attributes, or None when none is waiting.
+    One conditional UPDATE decides (PostgreSQL skips rows another driver is claiming)."""
     now = bindparam("now", type_=DateTime)
     with storage.engine.begin() as conn:
-        done = conn.execute(
+        skip = "" if conn.dialect.name == "sqlite" else " FOR UPDATE SKIP LOCKED"
+        got = conn.execute(
             text(
                 "UPDATE trials SET state = 'RUNNING', datetime_start = :now "
-                "WHERE trial_id = :t AND state = 'WAITING'"
+                "WHERE trial_id = (SELECT trial_id FROM trials WHERE study_id = :s "
+                f"AND state = 'WAITING' ORDER BY number LIMIT 1{skip}) AND state = 'WAITING' "
+                "RETURNING trial_id, number"
             ).bindparams(now),
-            {"t": trial_id, "now": datetime.now()},
-        )
-        if done.rowcount != 1:
+            {"s": study_id, "now": datetime.now()},
+        ).first()
+        if got is None:
             return None
+        trial_id, number = int(got[0]), int(got[1])
         _beat(conn, trial_id)
-        number = conn.execute(
-            text("SELECT number FROM trials WHERE trial_id = :t"), {"t": trial_id}
-        ).scalar_one()
         rows = conn.execute(
             text('SELECT "key", value_json FROM trial_user_attributes WHERE trial_id = :t'),
             {"t": trial_id},
         )
-        return int(number), {k: json.loads(v) for k, v in rows}
+        return trial_id, number, {k: json.loads(v) for k, v in rows}
 
 
 FINISHED = {"COMPLETE", "PRUNED", "FAIL"}
@@ -330,13 +315,12 @@ def finish(
         points = [(int(step), v) for step, v in curve if not math.isnan(v)]
         if points:
             conn.execute(
-                text("DELETE FROM trial_intermediate_values WHERE trial_id = :t"),
-                {"t": trial_id},
-            )
-            conn.execute(
                 text(
                     "INSERT INTO trial_intermediate_values (trial_id, step, intermediate_value,"
-                    " intermediate_value_type) VALUES (:t, :s, :v, :vt)"
+                    " intermediate_value_type) VALUES (:t, :s, :v, :vt) "
+                    "ON CONFLICT (trial_id, step) DO UPDATE SET intermediate_value = "
+                    "excluded.intermediate_value, intermediate_value_type = "
+                    "excluded.intermediate_value_type"
                 ),
                 [
                     {
@@ -400,5 +384,4 @@ __all__ = [
     "state_counts",
     "study_lock",
     "study_rows",
-    "waiting_ids",
 ]

@@ -86,6 +86,8 @@ def test_autotune_resume_after_sigkill_continues_the_same_trace(tmp_path, ray_cl
         f"sqlite:///{db}",
         "--address",
         ray_cluster,
+        "--stale-after",
+        "5",
         cwd=tmp_path,
         check=True,
     )

@@ -28,7 +28,7 @@ def test_random_kills_of_workers_and_driver(tmp_path, ray_cluster, pg_study):
     command = ["submit", str(spec)]
     for _ in range(40):
         driver = subprocess.Popen(
-            [*SWEEPER, *command, "--storage", PG, "--address", ray_cluster],
+            [*SWEEPER, *command, "--storage", PG, "--address", ray_cluster, "--stale-after", "5"],
             cwd=ROOT,
             env=env,
             stdout=subprocess.DEVNULL,

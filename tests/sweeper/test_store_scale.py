@@ -47,15 +47,17 @@ def test_enqueue_twice_is_a_no_op_and_failed_trials_come_back(study):
 def test_a_trial_is_claimed_once_and_finished_only_while_running(study):
     enqueue(study, expand(study.spec))
     storage = rdb(study)
-    tid = sql.waiting_ids(storage, study._study_id, 1)[0]
-    number, attrs = sql.claim(storage, tid)
-    assert sql.claim(storage, tid) is None and attrs["seed"] == 0
+    tid, number, attrs = sql.claim(storage, study._study_id)
+    assert number == 0 and attrs["seed"] == 0
+    others = [sql.claim(storage, study._study_id) for _ in range(6)]
+    assert [o[1] for o in others[:5]] == [1, 2, 3, 4, 5] and others[5] is None
     curve = [(1024, 0.5), (2048, float("nan"))]
     assert sql.finish(storage, tid, "COMPLETE", 0.75, {"metrics": {"success_rate": 0.75}}, curve)
     assert not sql.finish(storage, tid, "FAIL", None, {"fail_reason": "late"}, [])
     t = storage.get_trial(tid)
     assert t.state == TrialState.COMPLETE and t.value == 0.75 and t.number == number
     assert t.intermediate_values == {1024: 0.5} and "fail_reason" not in t.user_attrs
+    assert sql.finish(storage, others[0][0], "PRUNED", None, {"fail_reason": "pruned"}, [])
     assert records(study) == [trial_record(t) for t in study.get_trials()]
 
 

@@ -108,8 +108,16 @@ def test_resume_after_sigkill_completes_each_trial_once(tmp_path, ray_cluster):
     assert states, (tmp_path / "driver.log").read_text()
     before = [t for t in load(db, "crash").get_trials() if t.state.name == "COMPLETE"]
     assert 1 <= len(before) < 8
-    proc = run_cli(
-        "resume", "crash", "--storage", f"sqlite:///{db}", "--address", ray_cluster, check=True
+    proc = run_cli(  # the killed driver's trials are taken over once 5 s without heartbeat
+        "resume",
+        "crash",
+        "--storage",
+        f"sqlite:///{db}",
+        "--address",
+        ray_cluster,
+        "--stale-after",
+        "5",
+        check=True,
     )
     assert "8 complete" in proc.stdout
     trials = load(db, "crash").get_trials()
