@@ -63,7 +63,7 @@ def storage(request, tmp_path):
 
 def test_two_drivers_20_s_apart_each_trial_complete_once(tmp_path, ray_cluster, storage):
     url, study = storage
-    spec = write_spec(tmp_path, study=study, seeds=2, steps=STEPS, checkpoint=CHECKPOINT)
+    spec = write_spec(tmp_path, study=study, seeds=4, steps=2 * STEPS, checkpoint=CHECKPOINT)
     first = start_driver(
         tmp_path, "first", "submit", spec, "--storage", url, "--address", ray_cluster
     )
@@ -80,7 +80,7 @@ def test_two_drivers_20_s_apart_each_trial_complete_once(tmp_path, ray_cluster, 
     assert first.wait(timeout=600) == 0, (tmp_path / "first.log").read_text()
     assert second.wait(timeout=600) == 0, (tmp_path / "second.log").read_text()
     trials = trials_of(url, study)
-    complete_once(trials, 8)
+    complete_once(trials, 16)
     assert [t for t in trials if t.state.name != "COMPLETE"] == []  # nothing failed or rerun
     by = Counter(t.user_attrs["driver"] for t in trials)
     assert len(by) == 2, by  # both drivers ran trials
