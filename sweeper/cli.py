@@ -18,7 +18,7 @@ from rich.table import Table
 from sweeper import driver, results
 from sweeper.errors import SweeperError
 from sweeper.expand import expand, summary
-from sweeper.guideline import story
+from sweeper.guideline import GuidelineParams, story
 from sweeper.service import JOB_ATTR, job_state
 from sweeper.service import cancel as cancel_job
 from sweeper.spec import load_spec, parse_spec
@@ -186,7 +186,8 @@ def autotune(
 
 @app.command()
 def explain(study: str, storage: str = StorageOpt) -> None:
-    """Print an autotune study's decisions: guideline, evidence, next configuration."""
+    """Print an autotune study's decisions: guideline, evidence, the rule that made each (as
+    numbered in the rule table) and the next configuration."""
     try:
         s, spec = load_study(study, open_storage(storage))
     except SweeperError as exc:
@@ -194,7 +195,8 @@ def explain(study: str, storage: str = StorageOpt) -> None:
     decisions = s.user_attrs.get("decisions")
     if not decisions:
         _fail(SweeperError(f"study {study!r} has no guideline decisions (search: {spec.search})"))
-    sys.stdout.write(story(decisions, spec.objective_metric) + "\n")
+    params = GuidelineParams(**spec.guideline.params)
+    sys.stdout.write(story(decisions, spec.objective_metric, params) + "\n")
 
 
 @app.command()

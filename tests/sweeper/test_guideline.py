@@ -1,8 +1,20 @@
 """Each guideline rule fires on a synthetic history that calls for it, and not otherwise."""
 
+from pathlib import Path
+
 import pytest
 
-from sweeper.guideline import GuidelineParams, Round, decide, start_config, story
+from sweeper.guideline import (
+    TABLE,
+    GuidelineParams,
+    Round,
+    decide,
+    markdown_table,
+    rule_of,
+    start_config,
+    story,
+)
+from sweeper.guideline.evidence import Decision
 
 P = GuidelineParams()
 GOOD = {"tremor": 10.0, "movement": 0.3, "closest_approach": 0.0, "reached_rate": 1.0}
@@ -158,3 +170,70 @@ def test_story_reads_as_a_trace():
     d1 = next_([round_(reward(), 0.95)]).to_dict()
     text = story([d0, d1], "success_rate")
     assert "round 0: [start]" in text and "round 1: [stop]" in text and "success_rate 0.95" in text
+
+
+ROOT = Path(__file__).resolve().parents[2]
+JAC = {"effort_model": "jac", "effort_weight": 20.0}
+SLOW = [(100_000 * i, 0.1 * i) for i in range(1, 11)]
+FIRES = {  # a history that calls for each rule of the table, by its number
+    0: lambda: [],
+    1: lambda: [round_(reward(bonus_weight=32.0), 1.0, curve=SLOW)],
+    2: lambda: [round_(reward(), 0.95)],
+    3: lambda: [round_(reward(distance_weight=0.0), 0.1)],
+    4: lambda: [round_(reward(bonus_weight=0.0), 0.1)],
+    5: lambda: [round_(reward(**JAC), 0.0, movement=0.001)],
+    6: lambda: [round_(reward(**JAC), 0.0, closest_approach=4.0)],
+    7: lambda: [round_(reward(), 0.5, tremor=P.tremor_limit * 2)],
+    8: lambda: [round_(reward(effort_model="dc", effort_weight=1.0), 0.4, tremor=5000.0)],
+    9: lambda: [
+        round_(reward(), 0.84, reached_rate=0.9),
+        round_(reward(bonus_weight=32.0), 0.6, reached_rate=0.9),
+    ],
+    10: lambda: [round_(reward(), 0.3, reached_rate=0.8)],
+    11: lambda: [round_(start_config("tracking", P), 0.3)],
+    12: lambda: [round_(reward(**JAC), 0.0, closest_approach=0.5, reached_rate=0.1)],
+}
+
+
+def test_readme_rule_table_is_the_rule_table():
+    readme = (ROOT / "README.md").read_text()
+    table = readme[readme.index("<!-- rule table:") :].split("\n", 1)[1]
+    assert table.split("<!-- end of rule table -->")[0] == markdown_table(), (
+        "README's rule table differs from sweeper/guideline/rules.py: paste "
+        "`python -c 'from sweeper.guideline import markdown_table as t; print(t())'`"
+    )
+
+
+@pytest.mark.parametrize("number", range(len(TABLE)))
+def test_each_rule_makes_the_decision_its_history_calls_for_and_explain_finds_it(number):
+    assert set(FIRES) == set(range(len(TABLE)))  # every rule has its history
+    history = FIRES[number]()
+    task = "tracking" if number == 11 else "pointing"
+    d = next_(history, task=task).to_dict()
+    rule = TABLE[number]
+    assert d["guideline"] == rule.guideline and rule_of(d) is rule
+    assert f"rule {number}: {rule.described(P)[0]} => " in story([d], "success_rate")
+
+
+def test_a_repeated_proposal_stops_and_is_explained_by_the_rule_that_proposed_it():
+    history = FIRES[10]()
+    d = decide("pointing", "success_rate", history, P, [reward(), reward(bonus_weight=32.0)])
+    assert d.guideline == "stop" and d.action.endswith(
+        "would repeat a configuration already trained"
+    )
+    assert rule_of(d.to_dict()) is TABLE[10]
+
+
+def test_a_once_rule_whose_proposal_was_trained_passes_on_to_the_next():
+    history = FIRES[1]()
+    d = decide("pointing", "success_rate", history, P, [reward(bonus_weight=32.0), reward()])
+    assert rule_of(d.to_dict()) is TABLE[2] and d.guideline == "stop"
+    assert d.evidence["steps_to_plateau"] == 1_000_000  # what the passed-on rule saw is kept
+
+
+def test_a_decision_no_rule_makes_has_no_rule_line_and_params_shape_the_rule_text():
+    budget = Decision(3, "stop", "budget of 4 trainings spent").to_dict()
+    assert rule_of(budget) is None and "rule" not in story([budget], "success_rate")
+    d = next_(FIRES[10]()).to_dict()
+    own = story([d], "success_rate", GuidelineParams(reached_rate=0.7))
+    assert "reached in >= 70% of trials" in own and "50%" in story([d], "success_rate")
