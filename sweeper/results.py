@@ -5,6 +5,7 @@ from __future__ import annotations
 import ast
 import math
 from collections import defaultdict
+from collections.abc import Iterable
 from typing import Any
 
 import optuna
@@ -55,31 +56,45 @@ def compile_where(expr: str) -> Any:
     return compile(tree, "<where>", "eval")
 
 
-def matches(code: Any, expr: str, record: dict[str, Any]) -> bool:
-    names = {
+def names_of(record: dict[str, Any]) -> dict[str, Any]:
+    """The names a --where expression sees for one trial."""
+    return {
         **record.get("diagnostics", {}),
         **record.get("metrics", {}),
         **record["params"],
         "seed": record.get("seed"),
         "state": record.get("state"),
     }
+
+
+def matches(code: Any, expr: str, record: dict[str, Any], known: Iterable[str] = ()) -> bool:
+    """Whether a trial passes a compiled filter. A name that other trials have (`known`) but
+    this one lacks, such as a metric of a failed or running trial, does not match; a name no
+    trial has is an error."""
+    names = names_of(record)
     try:
         return bool(eval(code, {"__builtins__": {}}, names))
     except NameError as exc:
-        raise SweeperError(f"--where {expr!r}: {exc}; names: {', '.join(sorted(names))}") from None
+        if exc.name in known:
+            return False
+        everything = ", ".join(sorted({*names, *known}))
+        raise SweeperError(f"--where {expr!r}: {exc}; names: {everything}") from None
     except TypeError:
         return False
 
 
 def trials(study: optuna.Study, where: str | None = None) -> list[dict[str, Any]]:
+    """The study's trials as records, those that pass `where` when it is given."""
     records = [trial_record(t) for t in study.get_trials(deepcopy=False)]
     if where:
         code = compile_where(where)
-        records = [r for r in records if matches(code, where, r)]
+        known = {name for r in records for name in names_of(r)}
+        records = [r for r in records if matches(code, where, r, known)]
     return records
 
 
 def mean_sem(values: list[float]) -> dict[str, float]:
+    """Mean and standard error of the mean (sample standard deviation / sqrt(n); 0 for one)."""
     n = len(values)
     mean = sum(values) / n
     if n < 2:
