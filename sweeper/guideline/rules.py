@@ -45,7 +45,9 @@ class Rule:
     says: str
     """The action of its decisions; `{name}` is one of its outcome's words."""
     applies: Callable[[Evidence], bool]
+    """The condition on the evidence."""
     act: Callable[[Evidence], Outcome]
+    """The change it makes (called only when it applies)."""
     once: bool = False
     """A proposal trained before passes on to the next rule instead of stopping."""
 

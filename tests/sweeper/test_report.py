@@ -11,7 +11,10 @@ import imageio.v2 as imageio
 import numpy as np
 import pytest
 
+from sweeper.guideline import RULES
+from sweeper.store import load_study, open_storage
 from tests.conftest import ROOT, SWEEPER, free_port, run_cli
+from tests.helpers.made_study import made_study
 
 STUDY = """\
 study: eff
@@ -156,3 +159,27 @@ def test_dashboard_serves_the_study_and_its_artifacts_on_loopback(study):
     finally:
         server.terminate()
         server.wait(timeout=20)
+
+
+def test_page_escapes_user_text_and_keeps_the_trace_and_the_table(tmp_path):
+    """A made study (no training) of a user model whose path has HTML in it, with a decision
+    whose rule text has '<': the page escapes both, and shows the configs and the trace."""
+    spec = {
+        "study": "esc",
+        "task": "pointing",
+        "model": {"xml": "<script>x</script>&arm.xml", "end_effector": "tip"},
+        "reward": {"bonus_weight": [0, 8]},
+        "seeds": 2,
+    }
+    url = made_study(
+        tmp_path, spec, lambda r, s: {"metrics": {"success_rate": s / 10 + r["bonus_weight"] / 10}}
+    )
+    freezes = {"round": 1, "guideline": "G5", "action": "freezes: raise the distance weight to 2"}
+    study, _ = load_study("esc", open_storage(url))
+    study.set_user_attr("decisions", [{**freezes, "evidence": {}, "reward": None, "best": None}])
+    run_cli("report", "esc", "--out", tmp_path / "r", "--storage", url, "--no-frames", check=True)
+    page = (tmp_path / "r" / "index.html").read_text()
+    assert "<script>" not in page and "&lt;script&gt;x&lt;/script&gt;&amp;arm.xml" in page
+    assert "rule 5: freezes: the fingertip moves &lt; 0.03 m/s" in page and RULES[4].why in page
+    assert page.count("<tr>") == 1 + 2 and "<td>0.850 ± 0.050</td>" in page
+    assert "trials: complete 4." in page and page.count("<figure>") == 2  # config + curves
