@@ -17,13 +17,14 @@ from pydantic import (
     Field,
     TypeAdapter,
     ValidationError,
+    ValidationInfo,
     field_validator,
     model_validator,
 )
 
 from envs.errors import EnvConfigError, nearest
 from envs.rewards import NAME_FIELDS, WEIGHT_FIELDS, canonical_name
-from envs.tasks.declaration import TaskDeclaration
+from envs.tasks.declaration import Option, TaskDeclaration
 from envs.tasks.declarations import BUILTIN, declaration, env_class
 from sweeper.errors import SpecError
 
@@ -207,11 +208,15 @@ class SweepSpec(Strict):
         return v
 
     @model_validator(mode="after")
-    def _options(self) -> SweepSpec:
-        """task_kwargs against the task's options, hyperparameters against the algorithm's."""
-        sim_class = getattr(env_class(self.task), "task_class", None)
+    def _options(self, info: ValidationInfo) -> SweepSpec:
+        """task_kwargs against the task's options, hyperparameters against the algorithm's
+        (not again for a study's stored spec: that would import MuJoCo and SB3 for `status`)."""
+        if (info.context or {}).get("stored"):
+            return self
+        env = env_class(self.task)
+        sim_class = getattr(env, "task_class", None)
         if sim_class is not None and hasattr(sim_class, "options"):
-            options = {o.name: o for o in sim_class.options()}
+            options = {o.name: o for o in sim_class.options()} | env_options(env)
             for field, kwargs in (
                 ("task_kwargs", self.task_kwargs),
                 ("evaluation.task_kwargs", self.evaluation.task_kwargs),
@@ -268,6 +273,17 @@ def _check_option(field: str, key: str, value: Any, options: dict[str, Any]) -> 
 def type_name(annotation: Any) -> str:
     """'int', 'tuple[float, float]', 'float | None': an annotation as it is written."""
     return annotation.__name__ if isinstance(annotation, type) else str(annotation)
+
+
+def env_options(env: type) -> dict[str, Option]:
+    """Keyword parameters an env class of a user's adds to its task's options (beyond reward
+    and model, which the sweeper passes)."""
+    kinds = (inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY)
+    return {
+        name: Option(name, Any, p.default, f"an option of {env.__name__}")
+        for name, p in inspect.signature(env.__init__).parameters.items()
+        if p.kind in kinds and name not in ("self", "reward", "model")
+    }
 
 
 def _check_hyperparameters(train: TrainSpec) -> None:
@@ -369,12 +385,15 @@ def _format(path: str, text: str, error: dict) -> str:
     return f"{where}: {field}: {message} (got {value!r})"
 
 
-def parse_spec(data: Any, path: str = "<spec>", text: str = "") -> SweepSpec:
-    """Validate a mapping into a `SweepSpec`, raising `SpecError` with file, line and field."""
+def parse_spec(
+    data: Any, path: str = "<spec>", text: str = "", stored: bool = False
+) -> SweepSpec:
+    """Validate a mapping into a `SweepSpec`, raising `SpecError` with file, line and field;
+    `stored`: a study's spec, checked in full when it was submitted."""
     if not isinstance(data, dict):
         raise SpecError(f"{path}: a sweep file is a mapping of fields (study, task, reward, ...)")
     try:
-        return SweepSpec.model_validate(data)
+        return SweepSpec.model_validate(data, context={"stored": stored})
     except ValidationError as exc:
         # one error at a time, the most specific first, so the message stays readable
         # pydantic reports a bad value once per union member: keep one message per field

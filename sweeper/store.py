@@ -220,7 +220,7 @@ def load_study(name: str, storage: optuna.storages.BaseStorage) -> tuple[optuna.
             f"{nearest(name, names)}"
         )
     raw = optuna.load_study(study_name=name, storage=storage)
-    spec = parse_spec(raw.user_attrs["spec"], f"study {name}")
+    spec = parse_spec(raw.user_attrs["spec"], f"study {name}", stored=True)
     study = optuna.load_study(
         study_name=name, storage=storage, sampler=sampler_for(spec), pruner=pruner_for(spec)
     )
