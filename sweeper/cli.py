@@ -426,25 +426,27 @@ def dashboard(
     storage: str = StorageOpt,
     host: str = typer.Option("127.0.0.1", "--host", help="Address to bind (loopback by default)."),
     port: int = typer.Option(8080, "--port"),
-    artifacts: str = typer.Option("runs", "--artifacts", help="The sweeps' artifacts folder."),
+    artifacts: str = typer.Option(
+        "runs", "--artifacts", help="The sweeps' artifacts: a folder or an fsspec URL (s3://...)."
+    ),
 ) -> None:
     """Serve optuna-dashboard on the study storage with the artifact store of the sweeps."""
-    from optuna.artifacts import FileSystemArtifactStore
     from optuna_dashboard import run_server
 
-    from sweeper.store import ARTIFACT_STORE
+    from sweeper.artifacts import artifact_store, check_location
 
     try:
         store = open_storage(storage)
+        files = artifact_store(check_location(artifacts))
+    except ValueError as exc:
+        _fail(SweeperError(f"--artifacts {str(exc).removeprefix('artifacts: ')}"))
     except SweeperError as exc:
         _fail(exc)
-    artifact_dir = Path(artifacts) / ARTIFACT_STORE
-    artifact_dir.mkdir(parents=True, exist_ok=True)
     console.print(
         f"optuna-dashboard on http://{host}:{port}/ for {redact(storage)} (Ctrl-C stops it)",
         highlight=False,
     )
-    run_server(store, host=host, port=port, artifact_store=FileSystemArtifactStore(artifact_dir))
+    run_server(store, host=host, port=port, artifact_store=files)
 
 
 if __name__ == "__main__":

@@ -14,18 +14,16 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import optuna
 import ray
 
-from sweeper import sql
+from sweeper import artifacts, sql
 from sweeper.expand import expand, trial_for
 from sweeper.lease import DEFAULT_STALE_AFTER_S, Lease, requeue
 from sweeper.spec import SweepSpec
 from sweeper.store import (
-    attach_artifacts,
     best_value,
     check_same_spec,
     counts,
@@ -63,9 +61,10 @@ RESULT_FIELDS = (
 log = logging.getLogger(__name__)
 
 
-def trial_dir(spec: SweepSpec, config_id: str, seed: int) -> Path:
-    """Where a trial keeps its checkpoints and results (absolute: Ray workers run elsewhere)."""
-    return Path(spec.artifacts).resolve() / spec.study / f"{config_id}-seed{seed}"
+def trial_dir(spec: SweepSpec, config_id: str, seed: int) -> str:
+    """Where a trial keeps its checkpoints and results: an absolute path (Ray workers run
+    elsewhere) or a URL."""
+    return artifacts.join(spec.artifacts, spec.study, f"{config_id}-seed{seed}")
 
 
 class Driver:
@@ -145,7 +144,7 @@ class Driver:
             self.spec_dict,
             run.attrs["reward"],
             seed,
-            str(directory),
+            directory,
             self.storage_url,
             run.trial_id,
             self.trainer,
@@ -299,9 +298,9 @@ def _record_result(
         reason = {"fail_reason": result.get("reason", "unknown error")}
         return sql.finish(rdb(study), run.trial_id, name, None, reason, [])
     art = result["artifacts"]
-    files = [f for f in (art["evaluation"], art["model"]) if Path(f).is_file()]
+    files = [f for f in (art["evaluation"], art["model"]) if artifacts.exists(f)]
     if files:  # for optuna-dashboard
-        attach_artifacts(run.live(study), files, spec.artifacts)
+        artifacts.attach_artifacts(run.live(study), files, spec.artifacts)
     attrs = {field: result[field] for field in RESULT_FIELDS} | {"driver": by}
     curve = [(int(step), float(v)) for step, v in result["curve"]]
     return sql.finish(rdb(study), run.trial_id, "COMPLETE", objective, attrs, curve)

@@ -157,7 +157,14 @@ class SweepSpec(Strict):
     pruner: Literal["none", "median", "hyperband"] = "none"
     resources: ResourcesSpec = Field(default_factory=ResourcesSpec)
     storage: str = "sqlite:///sweeps.db"
-    artifacts: str = "runs/"
+    artifacts: str = "runs/"  # a local folder or an fsspec URL (s3://bucket/prefix, gs://...)
+
+    @field_validator("artifacts")
+    @classmethod
+    def _artifacts(cls, v: str) -> str:
+        from sweeper.artifacts import check_location
+
+        return check_location(v)
 
     @field_validator("seeds")
     @classmethod
@@ -340,6 +347,7 @@ PREFIXED = (
     "task_kwargs",
     "evaluation.task_kwargs",
     "train.hyperparameters",
+    "artifacts:",
 )
 
 

@@ -11,7 +11,6 @@ import logging
 import re
 import time
 from collections.abc import Callable
-from pathlib import Path
 from typing import Any
 
 import optuna
@@ -341,21 +340,6 @@ def best_value(study: optuna.Study) -> float | None:
         return float(study.best_value)
     except ValueError:  # no trial completed yet
         return None
-
-
-ARTIFACT_STORE = "optuna-artifacts"  # folder under the artifacts root that the dashboard serves
-
-
-def attach_artifacts(trial: optuna.trial.Trial, files: list[str], artifacts_root: str) -> None:
-    """Copy a trial's result files into the Optuna artifact store, for optuna-dashboard."""
-    from optuna.artifacts import FileSystemArtifactStore, upload_artifact
-
-    folder = Path(artifacts_root) / ARTIFACT_STORE
-    folder.mkdir(parents=True, exist_ok=True)
-    store = FileSystemArtifactStore(str(folder))
-    for path in files:
-        if Path(path).is_file():
-            upload_artifact(artifact_store=store, file_path=path, study_or_trial=trial)
 
 
 RECORD_ATTRS = (

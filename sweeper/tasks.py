@@ -6,7 +6,6 @@ import os
 import signal
 import threading
 from collections.abc import Callable
-from pathlib import Path
 from typing import Any
 
 import optuna
@@ -32,6 +31,7 @@ def run_remote(
 ) -> dict[str, Any]:
     """A trial in a Ray worker (`trainer`: `run_trial` unless given). Returns a result, or
     {'state': 'fail'|'pruned', 'reason'}."""
+    from sweeper.artifacts import local_path
     from sweeper.spec import parse_spec
     from sweeper.store import open_storage as _open
     from sweeper.store import pruner_for
@@ -49,7 +49,8 @@ def run_remote(
             return live.should_prune()
 
     try:
-        result = (trainer or run_trial)(spec, reward, seed, Path(directory), reporter)
+        where = local_path(directory) or directory  # a Path, or the URL of remote artifacts
+        result = (trainer or run_trial)(spec, reward, seed, where, reporter)
     except TrialPruned as exc:
         return {"state": "pruned", "reason": str(exc)}
     except TrialFailed as exc:

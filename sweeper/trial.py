@@ -31,6 +31,7 @@ from envs.rewards import RewardConfig
 from envs.tasks.declarations import env_class
 from envs.tasks.env import HCIEnv
 from envs.vector import BatchedVecEnv
+from sweeper.artifacts import TrialFolder
 from sweeper.errors import SweeperError
 from sweeper.spec import SweepSpec
 
@@ -60,6 +61,9 @@ def ppo_defaults(model: Any) -> dict[str, Any]:
 CHECKPOINT = "checkpoint.zip"
 CURVE = "curve.json"
 ATTEMPTS = "attempts.json"
+FINAL_MODEL = "final_model.zip"
+EVALUATION = "evaluation.json"
+TENSORBOARD = "tb"
 LOCK_WAIT_S = 300.0  # how long a trial waits for an earlier run of itself to be stopped
 
 log = logging.getLogger(__name__)
@@ -189,20 +193,22 @@ class TrialCallback(BaseCallback):
 
 
 class TrialRunner:
-    """Trains and evaluates one (reward, seed) in its artifact folder."""
+    """Trains and evaluates one (reward, seed) in its artifact folder (a local path or URL:
+    files are written in a local folder and stored there after each write)."""
 
     def __init__(
         self,
         spec: SweepSpec,
         reward: dict[str, Any],
         seed: int,
-        trial_dir: Path,
+        trial_dir: Path | str,
         report: Reporter | None = None,
     ) -> None:
         self.spec = spec
         self.reward = RewardConfig.from_dict(reward)
         self.seed = seed
-        self.dir = Path(trial_dir)
+        self.files = TrialFolder(str(trial_dir))
+        self.dir = self.files.local
         self.report = report
         self.curve: list[list[float]] = []
         self.start_steps = 0
@@ -212,7 +218,12 @@ class TrialRunner:
         """Record how far this attempt trained (`attempts.json`: [start, reached] per run of
         the trial), so that the work lost to interruptions can be counted."""
         self.attempts[-1][1] = steps
-        write_atomic(self.dir / ATTEMPTS, json.dumps(self.attempts))
+        self._write(ATTEMPTS, json.dumps(self.attempts))
+
+    def _write(self, name: str, text: str) -> None:
+        """Replace the trial's file `name` locally and in its store, each in one step."""
+        write_atomic(self.dir / name, text)
+        self.files.push(name)
 
     def next_multiple(self, every: int) -> int:
         return (self.start_steps // every + 1) * every
@@ -221,8 +232,10 @@ class TrialRunner:
         tmp = self.dir / f"checkpoint.{os.getpid()}.tmp.zip"
         model.save(tmp)
         os.replace(tmp, self.dir / CHECKPOINT)
-        write_atomic(self.dir / CURVE, json.dumps(self.curve))
+        self.files.push(CHECKPOINT)
+        self._write(CURVE, json.dumps(self.curve))
         self.note_progress(int(model.num_timesteps))
+        self.files.push(TENSORBOARD)
 
     def intermediate(self, model: Any, steps: int) -> bool:
         """Evaluate at a checkpoint of the learning curve; True when the trial should stop."""
@@ -231,7 +244,7 @@ class TrialRunner:
         )
         value = result["metrics"].get(self.spec.objective_metric, float("nan"))
         self.curve.append([steps, value])
-        write_atomic(self.dir / CURVE, json.dumps(self.curve))
+        self._write(CURVE, json.dumps(self.curve))
         return bool(self.report and self.report(steps, value))
 
     def _load_checkpoint(self, algorithm: type, venv: VecEnv) -> Any:
@@ -249,9 +262,17 @@ class TrialRunner:
             return None
 
     def run(self) -> dict[str, Any]:
+        """Train (from the stored checkpoint, if any), evaluate, return the result record.
+
+        A local folder is also locked: the store's lease is the driver's, so a worker of a
+        taken-over trial (its driver killed) may still write there while it is being stopped."""
         self.dir.mkdir(parents=True, exist_ok=True)
-        with exclusive(self.dir):
-            return self._run()
+        try:
+            with contextlib.nullcontext() if self.files.remote else exclusive(self.dir):
+                self.files.pull(CHECKPOINT, CURVE, ATTEMPTS, TENSORBOARD)
+                return self._run()
+        finally:
+            self.files.close()
 
     def _run(self) -> dict[str, Any]:
         torch.set_num_threads(1)
@@ -275,7 +296,7 @@ class TrialRunner:
                 venv,
                 seed=self.seed,
                 device=spec.train.device,
-                tensorboard_log=str(self.dir / "tb"),
+                tensorboard_log=str(self.dir / TENSORBOARD),
                 verbose=0,
                 **kwargs,
             )
@@ -296,7 +317,8 @@ class TrialRunner:
             if "nan" in str(exc).lower():
                 raise TrialFailed(f"training diverged: NaN in the policy ({exc})") from exc
             raise
-        model.save(self.dir / "final_model.zip")
+        model.save(self.dir / FINAL_MODEL)
+        self.files.push(FINAL_MODEL)
         self.save_checkpoint(model)
         final = evaluate_trial(
             model,
@@ -306,7 +328,7 @@ class TrialRunner:
             spec.evaluation.deterministic,
         )
         check_weights(final["applied_weights"], self.reward, "the evaluation env")
-        write_atomic(self.dir / "evaluation.json", json.dumps(final["episodes"], default=float))
+        self._write(EVALUATION, json.dumps(final["episodes"], default=float))
         objective = final["metrics"].get(spec.objective_metric)
         if objective is None:
             raise TrialFailed(
@@ -327,10 +349,10 @@ class TrialRunner:
             "cpu_s": time.process_time() - c0,
             "node": socket.gethostname(),
             "artifacts": {
-                "dir": str(self.dir),
-                "model": str(self.dir / "final_model.zip"),
-                "tensorboard": str(self.dir / "tb"),
-                "evaluation": str(self.dir / "evaluation.json"),
+                "dir": str(self.dir) if not self.files.remote else self.files.location,
+                "model": self.files.url(FINAL_MODEL),
+                "tensorboard": self.files.url(TENSORBOARD),
+                "evaluation": self.files.url(EVALUATION),
             },
         }
 
@@ -339,7 +361,7 @@ def run_trial(
     spec: SweepSpec,
     reward: dict[str, Any],
     seed: int,
-    trial_dir: Path,
+    trial_dir: Path | str,
     report: Reporter | None = None,
 ) -> dict[str, Any]:
     """Train and evaluate one trial; returns its result record."""

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
@@ -11,6 +12,7 @@ import numpy as np
 from optuna.trial import FrozenTrial, TrialState
 
 from envs.rewards import RewardConfig
+from sweeper.artifacts import read_bytes
 from sweeper.errors import SweeperError
 from sweeper.spec import SweepSpec
 from sweeper.trial import ALGORITHMS, make_env
@@ -28,12 +30,15 @@ class Policy:
                 f"trial {trial.number} is {trial.state.name}; only completed trials have a "
                 "trained policy"
             )
-        path = Path(trial.user_attrs.get("artifacts", {}).get("model", ""))
-        if not path.is_file():
+        path = trial.user_attrs.get("artifacts", {}).get("model", "")
+        try:
+            model = io.BytesIO(read_bytes(path))
+        except (OSError, ValueError) as exc:
             raise SweeperError(
-                f"trial {trial.number}: trained model {str(path)!r} is missing; artifacts must "
-                "be on a folder this machine can read"
-            )
+                f"trial {trial.number}: trained model {path!r} cannot be read ({exc}); artifacts "
+                "must be on a folder or URL this machine can read (credentials of an object "
+                "store: the client library's environment, e.g. AWS_* variables)"
+            ) from None
         self.spec = spec
         reward = RewardConfig.from_dict(trial.user_attrs["reward"])
         self.env = make_env(spec, reward, evaluation=True)
@@ -41,7 +46,7 @@ class Policy:
             raise SweeperError(
                 f"task {spec.task!r} is not a built-in task; videos need its MuJoCo simulation"
             )
-        self.model = ALGORITHMS[spec.train.algorithm].load(path, device="cpu")
+        self.model = ALGORITHMS[spec.train.algorithm].load(model, device="cpu")
 
     def steps(self, episode: int) -> Iterator[None]:
         """Play evaluation episode `episode` (same seeds as the evaluation), one yield per step,

@@ -40,7 +40,14 @@ artifacts: {artifacts}
 
 
 def write_spec(
-    tmp_path: Path, study="tiny", task="pointing", seeds=1, steps=1024, checkpoint=1024, extra=""
+    tmp_path: Path,
+    study="tiny",
+    task="pointing",
+    seeds=1,
+    steps=1024,
+    checkpoint=1024,
+    extra="",
+    artifacts=None,
 ) -> Path:
     path = tmp_path / f"{study}.yaml"
     path.write_text(
@@ -50,7 +57,7 @@ def write_spec(
             seeds=seeds,
             steps=steps,
             checkpoint=checkpoint,
-            artifacts=tmp_path / "runs",
+            artifacts=artifacts or tmp_path / "runs",
         )
         + extra
     )
@@ -83,11 +90,13 @@ def free_port() -> int:
 RAY = Path(sys.executable).parent / "ray"
 
 
-def start_ray_node(*args: str) -> subprocess.Popen:
+def start_ray_node(*args: str, tmp: str | None = None) -> subprocess.Popen:
     """`ray start --block ARGS` in its own process group (so that it can be stopped by PID,
-    leaving other Ray instances alone), with the venv on PATH for job entrypoints."""
+    leaving other Ray instances alone), with the venv on PATH for job entrypoints; with `tmp`,
+    the node keeps its Ray session and its workers' temporary files there."""
     env = {
         **os.environ,
+        **({"TMPDIR": tmp} if tmp else {}),
         "PYTHONPATH": str(ROOT),
         "PATH": f"{RAY.parent}{os.pathsep}{os.environ.get('PATH', '')}",
     }
@@ -99,6 +108,7 @@ def start_ray_node(*args: str) -> subprocess.Popen:
             "--node-ip-address=127.0.0.1",
             "--disable-usage-stats",
             f"--dashboard-agent-listen-port={free_port()}",
+            *([f"--temp-dir={tmp}"] if tmp else []),
             *args,
         ],
         env=env,
@@ -146,6 +156,31 @@ def ray_cluster():
     wait_for_nodes(address, 1)
     yield address
     stop_ray_node(head)
+
+
+S3_SECRET = "s3-secret-must-not-leak-7"
+
+
+@pytest.fixture(scope="module")
+def s3_bucket():
+    """A local S3-compatible server (moto's) with one bucket; its endpoint and credentials in
+    this process's environment, as a user's AWS_* variables (Ray nodes started later inherit
+    them). Yields the bucket's s3:// URL."""
+    import fsspec
+    from moto.server import ThreadedMotoServer
+
+    port = free_port()
+    server = ThreadedMotoServer(ip_address="127.0.0.1", port=port, verbose=False)
+    server.start()
+    with pytest.MonkeyPatch.context() as env:
+        env.setenv("AWS_ENDPOINT_URL", f"http://127.0.0.1:{port}")
+        env.setenv("AWS_ACCESS_KEY_ID", "sweeper-test")
+        env.setenv("AWS_SECRET_ACCESS_KEY", S3_SECRET)
+        env.setenv("AWS_DEFAULT_REGION", "us-east-1")
+        bucket = f"sweeps-{uuid.uuid4().hex[:6]}"
+        fsspec.filesystem("s3", skip_instance_cache=True).mkdir(bucket)
+        yield f"s3://{bucket}"
+    server.stop()
 
 
 @pytest.fixture
