@@ -1,11 +1,15 @@
-"""A real two-node Ray cluster on loopback: trials on both nodes, a killed node, Ray Jobs."""
+"""A real two-node Ray cluster on loopback: trials on both nodes, a killed node (artifacts in a
+folder and on S3), Ray Jobs. The nodes share no folder: each has its own temporary folder."""
 
 import os
 import re
+import shutil
 import signal
 import subprocess
+import tempfile
 import time
 
+import fsspec
 import optuna
 import pytest
 
@@ -23,9 +27,11 @@ from tests.conftest import (
 
 
 @pytest.fixture(scope="module")
-def head():
-    """A head with 1 CPU and the job service (dashboard), stopped by its PID at the end."""
+def head(s3_bucket):
+    """A head with 1 CPU and the job service (dashboard), stopped by its PID at the end; its
+    nodes can reach the test's S3 server (`s3_bucket`) with its AWS_* variables."""
     port, dashboard = free_port(), free_port()
+    tmp = tempfile.mkdtemp(prefix="rs-head-", dir="/tmp")  # short: Ray's socket paths
     node = start_ray_node(
         "--head",
         f"--port={port}",
@@ -33,20 +39,24 @@ def head():
         "--include-dashboard=true",
         "--dashboard-host=127.0.0.1",
         f"--dashboard-port={dashboard}",
+        tmp=tmp,
     )
     address = f"127.0.0.1:{port}"
     wait_for_nodes(address, 1)
     yield {"address": address, "jobs": f"http://127.0.0.1:{dashboard}"}
     stop_ray_node(node)
+    shutil.rmtree(tmp, ignore_errors=True)
 
 
 @pytest.fixture
 def second_node(head):
-    """A second node with its own CPU; the test may kill it."""
-    node = start_ray_node(f"--address={head['address']}", "--num-cpus=1")
+    """A second node with its own CPU and temporary folder; the test may kill it."""
+    tmp = tempfile.mkdtemp(prefix="rs-node-", dir="/tmp")
+    node = start_ray_node(f"--address={head['address']}", "--num-cpus=1", tmp=tmp)
     wait_for_nodes(head["address"], 2)
     yield node
     stop_ray_node(node)
+    shutil.rmtree(tmp, ignore_errors=True)
 
 
 def trials(db, study):
@@ -118,6 +128,53 @@ def test_killing_the_second_node_mid_trial_still_completes(tmp_path, head, secon
     # the trial of the dead node ran again on the head, from its last checkpoint
     assert any(t.user_attrs["resumed_from"] > 0 for t in done)
     assert all(t.user_attrs["steps"] == 12288 for t in done)
+
+
+def test_with_s3_artifacts_a_killed_node_s_trial_continues_on_the_other_node(
+    tmp_path, head, second_node, s3_bucket
+):
+    db = tmp_path / "s3.db"
+    runs = f"{s3_bucket}/runs"
+    path = write_spec(tmp_path, study="s3kill", steps=6144, checkpoint=2048, artifacts=runs)
+    path.write_text(path.read_text().replace("distance_weight: [0, 1]", "distance_weight: [1]"))
+    cmd = ("submit", path, "--address", head["address"], "--storage", f"sqlite:///{db}")
+    driver = subprocess.Popen(
+        [*SWEEPER, *map(str, cmd)],
+        cwd=ROOT,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    # both trials (one per node) running with a checkpoint in the bucket: kill the second node
+    s3 = fsspec.filesystem("s3", skip_instance_cache=True)
+    stored = f"{runs.removeprefix('s3://')}/s3kill/*/checkpoint.zip"
+    deadline = time.time() + 180
+    while time.time() < deadline:
+        try:
+            running = sum(t.state.name == "RUNNING" for t in trials(db, "s3kill"))
+        except KeyError:
+            running = 0
+        s3.invalidate_cache()
+        if running == 2 and len(s3.glob(stored)) == 2:
+            break
+        time.sleep(0.2)
+    stop_ray_node(second_node, signal.SIGKILL)
+    out, err = driver.communicate(timeout=600)
+    assert driver.returncode == 0, err
+    done = trials(db, "s3kill")
+    assert [t.state.name for t in done] == ["COMPLETE"] * 2, out
+    # the dead node's trial ran again on the head, from the checkpoint it had stored
+    assert len(node_ids(done)) == 1 and any(t.user_attrs["resumed_from"] > 0 for t in done)
+    assert all(t.user_attrs["steps"] == 6144 for t in done)
+    assert all(t.user_attrs["artifacts"]["model"].startswith(runs) for t in done)
+    assert not (tmp_path / "runs").exists()  # nothing in a local folder
+    report = run_cli(  # on the head: figures from the store, key frames from the bucket's models
+        "report", "s3kill", "--out", tmp_path / "report", "--storage", f"sqlite:///{db}"
+    )
+    assert report.returncode == 0, report.stderr
+    assert "frames 2/2" in report.stderr and "no frames" not in report.stderr
+    assert (tmp_path / "report" / "index.html").is_file()
 
 
 def test_cluster_job_completes_and_cancel_stops_it_cleanly(tmp_path, head):
