@@ -5,6 +5,16 @@
 # When the job nears its time limit SLURM sends USR1: the driver stops cleanly (running trials
 # keep their checkpoints and are re-enqueued) and the job requeues itself; the next run of this
 # script continues the same study, so no finished trial runs twice.
+#
+# Artifacts (`artifacts:` in the sweep file) go to one of two set-ups:
+#   shared folder:  artifacts: /shared/reward-sweeper/runs   (NFS, Lustre, GPFS: every node
+#                   mounts it at the same path)
+#   object store:   artifacts: s3://BUCKET/runs   (no shared filesystem; needs s3fs on every
+#                   node: `pip install 'reward-sweeper[s3]'`). Credentials as the S3 client
+#                   reads them: ~/.aws/credentials in the (shared) home, or export
+#                   AWS_ACCESS_KEY_ID, AWS_SECRET_ACCESS_KEY and, for MinIO/Ceph,
+#                   AWS_ENDPOINT_URL before sbatch (srun passes the environment to every node).
+#                   Never put them in the URL: `sweeper validate` refuses that.
 #SBATCH --job-name=reward-sweep
 #SBATCH --nodes=4
 #SBATCH --ntasks-per-node=1
@@ -25,6 +35,8 @@ RAY_AUTH_TOKEN=${RAY_AUTH_TOKEN:-$(od -An -N32 -tx1 /dev/urandom | tr -d ' \n')}
 export RAY_AUTH_TOKEN
 # shellcheck source=/dev/null
 source "$VENV/bin/activate"
+# a bad sweep file or artifacts location fails here, before any node is started
+sweeper validate "$SPEC" >/dev/null
 
 mapfile -t nodes < <(scontrol show hostnames "$SLURM_JOB_NODELIST")
 head_node=${nodes[0]}

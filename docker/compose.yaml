@@ -5,6 +5,11 @@
 #   docker compose -f docker/compose.yaml -p reward-sweeper exec ray-head \
 #       sweeper submit /opt/reward-sweeper/studies/pointing_components.yaml --address ray-head:6379
 # Ray dashboard: http://localhost:8265, optuna-dashboard: http://localhost:8080.
+# Artifacts: `artifacts: /work/runs` in a spec uses the shared volume `artifacts` (one host, or
+# a volume every node of a swarm mounts); `artifacts: s3://sweeps/runs` uses the MinIO object
+# store below (no shared filesystem; MinIO console: http://localhost:9001). Every sweeper
+# service gets MinIO's endpoint and credentials as the AWS_* variables that S3 clients read;
+# set SWEEPER_ARTIFACTS=s3://sweeps/runs for the dashboard to serve the trials' files from there.
 x-sweeper: &sweeper
   build:
     context: ..
@@ -14,12 +19,18 @@ x-sweeper: &sweeper
     SWEEPER_STORAGE: postgresql+psycopg://sweeper:${POSTGRES_PASSWORD:-sweeper}@postgres:5432/sweeps
     MUJOCO_GL: egl
     RAY_AUTH_TOKEN: ${RAY_AUTH_TOKEN:?set RAY_AUTH_TOKEN to a long random string, the token of this Ray cluster}
+    AWS_ENDPOINT_URL: http://minio:9000
+    AWS_ACCESS_KEY_ID: ${MINIO_ROOT_USER:-sweeper}
+    AWS_SECRET_ACCESS_KEY: ${MINIO_ROOT_PASSWORD:-sweeper-minio}
+    AWS_DEFAULT_REGION: us-east-1
   volumes:
     - artifacts:/work/runs
   shm_size: 2gb  # Ray's object store lives in /dev/shm
   depends_on:
     postgres:
       condition: service_healthy
+    minio-bucket:
+      condition: service_completed_successfully
 
 services:
   postgres:
@@ -36,6 +47,34 @@ services:
       timeout: 5s
       retries: 10
 
+  minio:  # S3-compatible object store for `artifacts: s3://sweeps/...`
+    image: minio/minio:latest
+    command: server /data --console-address :9001
+    environment:
+      MINIO_ROOT_USER: ${MINIO_ROOT_USER:-sweeper}
+      MINIO_ROOT_PASSWORD: ${MINIO_ROOT_PASSWORD:-sweeper-minio}
+    volumes:
+      - minio:/data
+    ports:
+      - "9001:9001"
+    healthcheck:
+      test: ["CMD", "mc", "ready", "local"]
+      interval: 5s
+      timeout: 5s
+      retries: 10
+
+  minio-bucket:  # creates the bucket `sweeps` once MinIO is up, then exits
+    image: minio/mc:latest
+    depends_on:
+      minio:
+        condition: service_healthy
+    environment:
+      MINIO_ROOT_USER: ${MINIO_ROOT_USER:-sweeper}
+      MINIO_ROOT_PASSWORD: ${MINIO_ROOT_PASSWORD:-sweeper-minio}
+    entrypoint: >
+      sh -c 'mc alias set local http://minio:9000 "$$MINIO_ROOT_USER" "$$MINIO_ROOT_PASSWORD"
+      && mc mb --ignore-existing local/sweeps'
+
   ray-head:
     <<: *sweeper
     command: >
@@ -48,16 +87,20 @@ services:
     <<: *sweeper
     command: ray start --block --address=ray-head:6379 --disable-usage-stats
     depends_on:
-      - ray-head
+      ray-head:
+        condition: service_started
+      minio-bucket:
+        condition: service_completed_successfully
     deploy:
       replicas: 2
 
   dashboard:
     <<: *sweeper
-    command: sweeper dashboard --host 0.0.0.0 --port 8080 --artifacts /work/runs
+    command: sweeper dashboard --host 0.0.0.0 --port 8080 --artifacts ${SWEEPER_ARTIFACTS:-/work/runs}
     ports:
       - "8080:8080"
 
 volumes:
   artifacts:
+  minio:
   pgdata:

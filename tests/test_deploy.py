@@ -45,7 +45,14 @@ def test_compose_file_is_valid_and_shares_storage_artifacts_and_token():
     proc = compose_config(RAY_AUTH_TOKEN="0123abcd")
     assert proc.returncode == 0, proc.stderr
     services = yaml.safe_load(proc.stdout)["services"]
-    assert set(services) == {"postgres", "ray-head", "ray-worker", "dashboard"}
+    assert set(services) == {
+        "postgres",
+        "minio",
+        "minio-bucket",
+        "ray-head",
+        "ray-worker",
+        "dashboard",
+    }
     assert any(p["published"] == 8265 for p in services["ray-head"]["ports"])
     assert "--address=ray-head:6379" in services["ray-worker"]["command"]
     for name in ("ray-head", "ray-worker", "dashboard"):
@@ -53,6 +60,10 @@ def test_compose_file_is_valid_and_shares_storage_artifacts_and_token():
         assert service["environment"]["SWEEPER_STORAGE"].startswith("postgresql+psycopg://")
         assert service["environment"]["RAY_AUTH_TOKEN"] == "0123abcd"
         assert any(v.startswith("artifacts:/work/runs") for v in service["volumes"])
+        assert service["environment"]["AWS_ENDPOINT_URL"] == "http://minio:9000"
+        assert service["depends_on"]["minio-bucket"]["condition"] == (
+            "service_completed_successfully"
+        )
 
 
 def test_image_installs_with_the_script_ci_runs():
