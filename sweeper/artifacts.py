@@ -21,6 +21,8 @@ from typing import Any, BinaryIO
 
 import optuna
 
+from sweeper.errors import SweeperError
+
 ARTIFACT_STORE = "optuna-artifacts"  # folder under the artifacts root that the dashboard serves
 SCHEME = re.compile(r"^([A-Za-z][A-Za-z0-9+.\-]*)://")
 OBJECT_STORES = {"s3", "s3a", "gs", "gcs", "az", "abfs", "abfss", "memory"}  # one PUT is atomic
@@ -66,6 +68,33 @@ def check_location(value: str) -> str:
     if not rest.strip("/"):
         raise ValueError(f"artifacts: {value!r} names no bucket or folder; give {EXAMPLES}")
     return value
+
+
+class ArtifactError(SweeperError):
+    """The artifacts location cannot be read or written from this machine."""
+
+
+def failure(location: str, what: str, exc: Exception) -> ArtifactError:
+    """Why `what` failed at `location`, with the way out (credentials never appear here)."""
+    return ArtifactError(
+        f"artifacts {location!r}: cannot {what} ({type(exc).__name__}: {exc}); check that the "
+        "bucket exists and that this machine has the client's credentials (for S3: "
+        "AWS_ACCESS_KEY_ID, AWS_SECRET_ACCESS_KEY, AWS_ENDPOINT_URL or ~/.aws)"
+    )
+
+
+def check_writable(location: str) -> None:
+    """Write and remove a probe object at a remote `location` (local folders: nothing to do),
+    so that a missing bucket or credential stops the driver before any trial runs."""
+    if local_path(location) is not None:
+        return
+    probe = join(location, f".sweeper-probe-{uuid.uuid4().hex[:8]}")
+    try:
+        fs, path = filesystem(probe)
+        fs.pipe_file(path, b"")
+        fs.rm_file(path)
+    except Exception as exc:
+        raise failure(location, "write there", exc) from None
 
 
 def join(location: str, *parts: str) -> str:
@@ -117,8 +146,13 @@ class TrialFolder:
 
     def pull(self, *names: str) -> None:
         """Download the stored files or folders `names` that exist (a retried trial)."""
-        if not self.remote:
-            return
+        if self.remote:
+            try:
+                self._pull(names)
+            except Exception as exc:
+                raise failure(self.location, f"download {', '.join(names)}", exc) from None
+
+    def _pull(self, names: tuple[str, ...]) -> None:
         fs, root = filesystem(self.location)
         fs.invalidate_cache()
         for name in names:
@@ -132,8 +166,13 @@ class TrialFolder:
 
     def push(self, *names: str) -> None:
         """Upload the local files or folders `names` that changed since they were last sent."""
-        if not self.remote:
-            return
+        if self.remote:
+            try:
+                self._push(names)
+            except Exception as exc:
+                raise failure(self.location, f"upload {', '.join(names)}", exc) from None
+
+    def _push(self, names: tuple[str, ...]) -> None:
         fs, root = filesystem(self.location)
         atomic = bool(OBJECT_STORES & set(_protocols(fs)))
         for name in names:

@@ -333,6 +333,7 @@ def prepare(spec: SweepSpec, url: str, extend: bool = False) -> optuna.Study:
     """The study of `spec` in the storage, created or checked against the stored spec (and
     extended with `extend`), with its grid trials enqueued."""
     storage = open_storage(url)
+    artifacts.check_writable(spec.artifacts)
     if study_exists(storage, spec.study):
         study, old = load_study(spec.study, storage)
         check_same_spec(old, spec, extend)

@@ -31,7 +31,7 @@ from envs.rewards import RewardConfig
 from envs.tasks.declarations import env_class
 from envs.tasks.env import HCIEnv
 from envs.vector import BatchedVecEnv
-from sweeper.artifacts import TrialFolder
+from sweeper.artifacts import ArtifactError, TrialFolder
 from sweeper.errors import SweeperError
 from sweeper.spec import SweepSpec
 
@@ -271,6 +271,8 @@ class TrialRunner:
             with contextlib.nullcontext() if self.files.remote else exclusive(self.dir):
                 self.files.pull(CHECKPOINT, CURVE, ATTEMPTS, TENSORBOARD)
                 return self._run()
+        except ArtifactError as exc:
+            raise TrialFailed(str(exc)) from exc
         finally:
             self.files.close()
 

@@ -2,8 +2,11 @@
 S3-compatible server (moto), a retried trial continuing from the stored checkpoint."""
 
 import fsspec
+import optuna
 import pytest
+from optuna.artifacts import get_all_artifact_meta
 
+from sweeper.artifacts import artifact_store, attach_artifacts
 from sweeper.expand import expand
 from sweeper.spec import load_spec
 from sweeper.trial import run_trial
@@ -46,3 +49,24 @@ def test_a_trial_stores_its_files_and_a_retry_elsewhere_continues_from_them(tmp_
     assert again["resumed_from"] == first["steps"] and again["steps"] >= 2048
     assert again["attempts"][0] == [0, first["steps"]]
     assert S3_SECRET not in str(again)
+
+
+def test_the_dashboard_s_artifact_store_is_in_the_bucket(tmp_path, s3_bucket):
+    model = f"{s3_bucket}/runs/x/final_model.zip"
+    fsspec.filesystem("s3").pipe_file(model.removeprefix("s3://"), b"PK model bytes")
+    study = optuna.create_study(storage=f"sqlite:///{tmp_path / 'a.db'}")
+    trial = study.ask()
+    attach_artifacts(trial, [model, f"{s3_bucket}/runs/x/missing.json"], f"{s3_bucket}/runs")
+    (meta,) = get_all_artifact_meta(trial, storage=study._storage)
+    assert meta.filename == "final_model.zip"
+    reader = artifact_store(f"{s3_bucket}/runs").open_reader(meta.artifact_id)
+    assert reader.read() == b"PK model bytes"
+
+
+def test_submit_to_a_missing_bucket_stops_before_any_trial(tmp_path, s3_bucket):
+    path = write_spec(tmp_path, artifacts="s3://no-such-bucket-0/runs")
+    proc = run_cli("submit", path, "--storage", f"sqlite:///{tmp_path / 'm.db'}")
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    line = " ".join(proc.stderr.split())
+    assert "artifacts 's3://no-such-bucket-0/runs': cannot write there" in line
+    assert "check that the bucket exists" in line and S3_SECRET not in line

@@ -16,6 +16,7 @@ import pytest
 from sweeper.store import open_storage
 from tests.conftest import (
     ROOT,
+    S3_SECRET,
     SWEEPER,
     free_port,
     run_cli,
@@ -175,6 +176,8 @@ def test_with_s3_artifacts_a_killed_node_s_trial_continues_on_the_other_node(
     assert report.returncode == 0, report.stderr
     assert "frames 2/2" in report.stderr and "no frames" not in report.stderr
     assert (tmp_path / "report" / "index.html").is_file()
+    everything = out + err + report.stdout + report.stderr + str([t.user_attrs for t in done])
+    assert S3_SECRET not in everything  # the nodes' credentials reached no output or store
 
 
 def test_cluster_job_completes_and_cancel_stops_it_cleanly(tmp_path, head):
