@@ -8,7 +8,7 @@ plane, shoulder elevation, shoulder rotation, elbow flexion and pronation/supina
 
 `mobl26_reference` keeps myo-sim's simulation settings; `mobl26` is the same arm made cheaper to
 step without moving it further from the converged motion (`benchmarks/mobl_fidelity.py`
-measures both; the README lists each option's speed and fidelity).
+measures both; docs/benchmarks.md lists each option's speed and fidelity).
 """
 
 from __future__ import annotations
@@ -63,7 +63,7 @@ def _load_myoarm() -> mujoco.MjSpec:
     except ImportError as exc:
         raise EnvConfigError(
             "model 'mobl26' needs the optional extra: pip install 'reward-sweeper[mobl]' "
-            "(see the README: myo-sim is installed with --no-deps)"
+            "(see docs/tasks-and-models.md: myo-sim is installed with --no-deps)"
         ) from exc
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

@@ -1,5 +1,5 @@
 """What a task declares about itself, once: `TaskDeclaration`, read by the env registry, the
-sweep validator, the report, the guideline tuner and the README's task table.
+sweep validator, the report, the guideline tuner and the task table of docs/tasks-and-models.md.
 
 This module and `envs.tasks.declarations` (the built-in tasks' declarations) import neither
 MuJoCo nor the task classes, so `sweeper.spec` can read them cheaply. A task's options are
@@ -35,7 +35,7 @@ class Option:
 class TaskDeclaration:
     """A task's facts: its name, gymnasium id, the metric a sweep optimises by default, whether
     its bonus ends a trial or is earned every step (the guidelines' G3), the metrics a report
-    plots, a one-line doc per option, and the README's description of it."""
+    plots, a one-line doc per option, and the docs' description of it."""
 
     name: str
     gym_id: str
@@ -43,7 +43,7 @@ class TaskDeclaration:
     bonus: str  # ONE_SHOT or PER_STEP
     report_metrics: tuple[str, ...]
     option_docs: Mapping[str, str] = field(default_factory=dict, hash=False)
-    goal: str = ""  # the goal state (bonus), for the README's task table
+    goal: str = ""  # the goal state (bonus), for the task table of docs/tasks-and-models.md
     episode: str = ""
     observation: str = ""  # the task's part of the observation
     entry_point: str = ""  # "module:EnvClass" of a built-in task (others are named by it)

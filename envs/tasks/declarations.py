@@ -148,7 +148,7 @@ def declaration(task: str) -> TaskDeclaration | None:
 
 
 def markdown_tables() -> str:
-    """The README's task table and options table, generated from the declarations."""
+    """The task and options tables of docs/tasks-and-models.md, from the declarations."""
     rows = [
         "| task | goal state (bonus) | episode | task observation | main metric | bonus |",
         "| --- | --- | --- | --- | --- | --- |",

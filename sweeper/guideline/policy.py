@@ -43,7 +43,7 @@ def story(
     decisions: list[dict[str, Any]], metric: str, params: GuidelineParams | None = None
 ) -> str:
     """The decision trace as text for `sweeper explain`: each decision with its evidence, the
-    rule that made it (numbered as in the README's rule table) and what it trains next."""
+    rule that made it (numbered as in the rule table of docs/cli.md) and what it trains next."""
     lines = []
     for d in decisions:
         seen = ", ".join(f"{k} {v:.3g}" for k, v in d["evidence"].items())

@@ -1,7 +1,7 @@
 """The paper's guidelines G1-G5 as an ordered rule table.
 
 A decision applies the first rule whose condition holds on the evidence of the last round. Each
-rule carries its guideline, its condition and change in words (the README's rule table and
+rule carries its guideline, its condition and change in words (the rule table of docs/cli.md and
 `sweeper explain` print them), one line of the paper's rationale, the text of the decisions it
 makes, and the code of its condition and change. `decide` reads nothing else.
 """
@@ -269,7 +269,7 @@ RULES: tuple[Rule, ...] = (
 """The rules in the order a decision tries them; the last one always applies."""
 
 TABLE: tuple[Rule, ...] = (START, *RULES)
-"""Every rule, numbered as the README's rule table and `sweeper explain` number them."""
+"""Every rule, numbered as the rule table of docs/cli.md and `sweeper explain` number them."""
 
 
 def rule_of(decision: dict[str, Any]) -> Rule | None:
@@ -288,7 +288,7 @@ def _cell(text: str) -> str:
 
 
 def markdown_table(params: GuidelineParams | None = None) -> str:
-    """The README's rule table, in the order a decision tries the rules."""
+    """The rule table of docs/cli.md, in the order a decision tries the rules."""
     p = params or GuidelineParams()
     rows = ["| # | guideline | when | change | why |", "| --- | --- | --- | --- | --- |"]
     for k, rule in enumerate(TABLE):

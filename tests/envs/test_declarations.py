@@ -20,10 +20,10 @@ def _between(text: str, start: str, end: str) -> str:
 
 
 def test_readme_task_tables_are_the_declarations():
-    readme = (ROOT / "README.md").read_text()
+    readme = (ROOT / "docs" / "tasks-and-models.md").read_text()
     tables = _between(readme, "<!-- task tables:", "<!-- end of task tables -->")
     assert tables == markdown_tables(), (
-        "README's task tables differ from the declarations: paste "
+        "docs/tasks-and-models.md's task tables differ from the declarations: paste "
         "`python -c 'from envs.tasks.declarations import markdown_tables as t; print(t())'`"
     )
 

@@ -196,10 +196,10 @@ FIRES = {  # a history that calls for each rule of the table, by its number
 
 
 def test_readme_rule_table_is_the_rule_table():
-    readme = (ROOT / "README.md").read_text()
+    readme = (ROOT / "docs" / "cli.md").read_text()
     table = readme[readme.index("<!-- rule table:") :].split("\n", 1)[1]
     assert table.split("<!-- end of rule table -->")[0] == markdown_table(), (
-        "README's rule table differs from sweeper/guideline/rules.py: paste "
+        "docs/cli.md's rule table differs from sweeper/guideline/rules.py: paste "
         "`python -c 'from sweeper.guideline import markdown_table as t; print(t())'`"
     )
 
