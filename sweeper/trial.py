@@ -127,10 +127,12 @@ def make_env(spec: SweepSpec, reward: RewardConfig, evaluation: bool = False) ->
 
 
 def make_vec_env(spec: SweepSpec, reward: RewardConfig, seed: int) -> VecEnv:
-    """The training VecEnv: batched on mujoco.batch for `HCIEnv` tasks, else DummyVecEnv."""
+    """The training VecEnv: batched on mujoco.batch for `HCIEnv` tasks whose behaviour is
+    all in their simulation class, else DummyVecEnv (an env class with an `__init__` of its
+    own would be bypassed by the batched one)."""
     n = spec.train.n_envs
     task = hci_task(spec)
-    if task is not None:
+    if task is not None and task.__init__ is HCIEnv.__init__:
         return BatchedVecEnv(
             task, n, model=spec.model, reward=reward, seed=seed * 1000, **spec.task_kwargs
         )

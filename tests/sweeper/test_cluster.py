@@ -188,8 +188,9 @@ def test_cluster_job_completes_and_cancel_stops_it_cleanly(tmp_path, head):
     assert "Ray Job raysubmit_" in proc.stdout
     line = wait_status("job_quick", storage, "SUCCEEDED")
     assert "complete 4" in line
-    # a longer sweep: cancel while trials run; they go back to the queue, none is lost
-    slow = write_spec(tmp_path, study="job_slow", steps=40960, checkpoint=2048)
+    # a long sweep (no trial can finish before the cancel, even on a busy machine): cancel
+    # while trials run; they go back to the queue, none is lost
+    slow = write_spec(tmp_path, study="job_slow", steps=400_000, checkpoint=2048)
     run_cli("submit", slow, "--cluster", head["jobs"], "--storage", storage, check=True)
     wait_status("job_slow", storage, "RUNNING", "running 1")
     proc = run_cli("cancel", "job_slow", "--storage", storage, check=True)
