@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import fcntl
 import json
+import math
 import os
 import statistics
 import time
@@ -111,8 +112,14 @@ def run_seed(arm: str, task: str, seed: int, eval_every: int) -> dict:
 
 
 def median_or_none(values: list) -> float | None:
-    values = [v for v in values if v is not None]
-    return statistics.median(values) if values else None
+    """The median, a seed that never reached the target counting as slower than every other
+    (None when that seed is the median)."""
+    if not values:
+        return None
+    ranked = sorted(values, key=lambda v: math.inf if v is None else v)
+    middle = len(ranked) // 2
+    pair = ranked[middle - 1 : middle + 1] if len(ranked) % 2 == 0 else [ranked[middle]]
+    return None if None in pair else statistics.mean(pair)
 
 
 def merge(path: Path, task: str, runs: list[dict]) -> dict:

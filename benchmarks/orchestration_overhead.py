@@ -11,7 +11,8 @@ dispatch_store_s_per_trial: the part of the overhead outside the trainer: sweep 
 the trainer's own wall time inside the workers, per trial (Ray dispatch, store, result).
 speedup_2_vs_1: wall time of 2 trainings of >= 30 s run one at a time over the same 2 run two
 at a time (local Ray, one CPU per trial); hardware_speedup_2_vs_1: the same two trainings
-without the sweeper, in two plain processes, the machine's own ceiling.
+without the sweeper, in two plain processes, the machine's own ceiling; speedup_efficiency:
+the first over the second (the plain and the swept runs interleaved in the same run).
 """
 
 from __future__ import annotations
@@ -111,27 +112,29 @@ def main() -> None:
         direct = (before + direct_trials("direct_after")) / 2
         overhead = swept / args.trials - direct
         dispatch_store = (swept - trainer_seconds(overhead_spec)) / args.trials
-        one, _ = sweep_wall(spec_for(root, "serial", args.long_steps, 2), 1)
-        two, _ = sweep_wall(spec_for(root, "parallel", args.long_steps, 2), 2)
         long = parse_spec(spec_for(root, "raw", args.long_steps, 2))
 
         def jobs(tag: str) -> list[tuple]:
             return [(long, t.reward, 0, root / f"{tag}{i}") for i, t in enumerate(expand(long))]
 
+        # sweep and plain processes interleaved, 1 at a time then 2: drift hits both alike
         with ProcessPoolExecutor(2) as pool:
             start = time.perf_counter()
             for job in jobs("raw_serial"):
                 pool.submit(run_trial, *job).result()
             raw_one = time.perf_counter() - start
+            one, _ = sweep_wall(spec_for(root, "serial", args.long_steps, 2), 1)
             start = time.perf_counter()
             list(pool.map(run_trial, *zip(*jobs("raw_parallel"))))
             raw_two = time.perf_counter() - start
+            two, _ = sweep_wall(spec_for(root, "parallel", args.long_steps, 2), 2)
     result = {
         "overhead_s_per_trial": round(overhead, 3),
         "overhead_fraction": round(overhead / direct, 4),
         "dispatch_store_s_per_trial": round(dispatch_store, 3),
         "speedup_2_vs_1": round(one / two, 3),
         "hardware_speedup_2_vs_1": round(raw_one / raw_two, 3),
+        "speedup_efficiency": round((one / two) / (raw_one / raw_two), 3),
         "direct_trial_s": round(direct, 2),
         "sweep_start_up_s": round(start_up, 1),
         "long_trial_s": round(one / 2, 1),
