@@ -12,13 +12,11 @@ from collections import defaultdict
 from typing import Any
 
 import numpy as np
-import optuna
-from optuna.trial import TrialState
 
 from sweeper.expand import trial_for
 from sweeper.guideline import Decision, GuidelineParams, Round, best_round, decide
 from sweeper.spec import SweepSpec
-from sweeper.store import enqueue
+from sweeper.store import StoredTrial, Study, enqueue, fail_waiting, trials
 
 DEFAULT_ROUNDS = 10
 
@@ -26,7 +24,7 @@ DEFAULT_ROUNDS = 10
 class GuidelineTuner:
     """Advances a guideline study by one decision at a time."""
 
-    def __init__(self, study: optuna.Study, spec: SweepSpec, stop_at: float | None = None) -> None:
+    def __init__(self, study: Study, spec: SweepSpec, stop_at: float | None = None) -> None:
         self.stop_at = stop_at
         self.study = study
         self.spec = spec
@@ -37,17 +35,17 @@ class GuidelineTuner:
     def decisions(self) -> list[dict[str, Any]]:
         return list(self.study.user_attrs.get("decisions", []))
 
-    def _round_trials(self, k: int) -> list[optuna.trial.FrozenTrial]:
-        return [t for t in self.study.get_trials(deepcopy=False) if t.user_attrs.get("round") == k]
+    def _round_trials(self, k: int) -> list[StoredTrial]:
+        return [t for t in trials(self.study) if t.user_attrs.get("round") == k]
 
     def _enqueue_round(self, k: int, reward: dict[str, Any]) -> None:
-        trials = [trial_for(self.spec, reward, seed) for seed in self.spec.seeds]
-        enqueue(self.study, trials, round=k)
+        configs = [trial_for(self.spec, reward, seed) for seed in self.spec.seeds]
+        enqueue(self.study, configs, round=k)
 
     def history(self, n: int) -> list[Round]:
         rounds = []
         for k in range(n):
-            done = [t for t in self._round_trials(k) if t.state == TrialState.COMPLETE]
+            done = [t for t in self._round_trials(k) if t.state.name == "COMPLETE"]
             if not done:
                 break
             rounds.append(round_of(done, self.spec.train.total_timesteps))
@@ -77,10 +75,7 @@ class GuidelineTuner:
                 reached[0].metrics,
                 best={"reward": reached[0].reward},
             )
-            for t in self.study.get_trials(deepcopy=False, states=(TrialState.WAITING,)):
-                storage = self.study._storage
-                storage.set_trial_user_attr(t._trial_id, "fail_reason", "not run: stop_at reached")
-                storage.set_trial_state_values(t._trial_id, TrialState.FAIL)
+            fail_waiting(self.study, "not run: stop_at reached")
         elif len(history) < k:
             failed = self._round_trials(len(history))
             reasons = {t.user_attrs.get("fail_reason", "") for t in failed}
@@ -118,24 +113,24 @@ class GuidelineTuner:
         return True
 
 
-def round_of(trials: list[optuna.trial.FrozenTrial], total_timesteps: int) -> Round:
+def round_of(done: list[StoredTrial], total_timesteps: int) -> Round:
     """A round's results averaged over its seeds."""
 
     def mean_of(key: str) -> dict[str, float]:
         values: dict[str, list[float]] = defaultdict(list)
-        for t in trials:
+        for t in done:
             for name, v in t.user_attrs.get(key, {}).items():
                 if isinstance(v, (int, float)):
                     values[name].append(float(v))
         return {name: float(np.mean(v)) for name, v in values.items()}
 
     steps: dict[int, list[float]] = defaultdict(list)
-    for t in trials:
+    for t in done:
         for step, v in t.intermediate_values.items():
             steps[int(step)].append(v)
     curve = [(s, float(np.mean(v))) for s, v in sorted(steps.items())]
     return Round(
-        reward=trials[0].user_attrs["reward"],
+        reward=done[0].user_attrs["reward"],
         metrics=mean_of("metrics"),
         diagnostics=mean_of("diagnostics"),
         curve=curve,

@@ -10,20 +10,29 @@ import sys
 from pathlib import Path
 from typing import Any
 
-import optuna
 import typer
 from rich.console import Console
 from rich.table import Table
 
 from sweeper import driver, results
 from sweeper.errors import SweeperError
-from sweeper.expand import expand, summary
+from sweeper.expand import summary
 from sweeper.guideline import GuidelineParams, story
 from sweeper.lease import DEFAULT_STALE_AFTER_S, describe_drivers
+from sweeper.search import policy_for
 from sweeper.service import JOB_ATTR, job_state
 from sweeper.service import cancel as cancel_job
 from sweeper.spec import load_spec, parse_spec
-from sweeper.store import best_value, counts, load_study, open_storage, redact
+from sweeper.store import (
+    best_value,
+    counts,
+    load_study,
+    open_storage,
+    redact,
+    study_names,
+    study_sizes,
+    trial_by_number,
+)
 
 app = typer.Typer(
     add_completion=False,
@@ -74,7 +83,9 @@ def validate(file: str) -> None:
     """Check a sweep file and print its expansion (configs, seeds, trials, total steps)."""
     try:
         spec = load_spec(file)
-        info = summary(spec, expand(spec) if spec.search == "grid" else [])
+        policy = policy_for(spec)
+        first = policy.first_trials()
+        info = summary(spec, first, policy.planned(first))
     except SweeperError as exc:
         _fail(exc)
     for k, v in info.items():
@@ -224,12 +235,7 @@ def explain(study: str, storage: str = StorageOpt) -> None:
 def studies(storage: str = StorageOpt) -> None:
     """List the studies in a storage."""
     try:
-        summaries = [
-            (s.study_name, s.n_trials)
-            for s in optuna.get_all_study_summaries(
-                open_storage(storage), include_best_trial=False
-            )
-        ]
+        summaries = study_sizes(open_storage(storage))
     except SweeperError as exc:
         _fail(exc)
     for name, n in summaries:
@@ -242,7 +248,7 @@ def status(study: str = typer.Argument(None), storage: str = StorageOpt) -> None
     pid, last heartbeat, trials held)."""
     try:
         store = open_storage(storage)
-        names = [study] if study else [s.study_name for s in store.get_all_studies()]
+        names = [study] if study else study_names(store)
         for name in names:
             s, spec = load_study(name, store)
             c = {k: v for k, v in counts(s).items() if v}
@@ -401,12 +407,11 @@ def video(
         _fail(SweeperError(f"--out {out!r}: the video is written as mp4; name it FILE.mp4"))
     try:
         s, spec = load_study(study, open_storage(storage))
-        found = [t for t in s.get_trials(deepcopy=False) if t.number == trial]
-        if not found:
-            raise SweeperError(
-                f"study {study!r} has no trial {trial} (trials 0-{len(s.trials) - 1})"
-            )
-        policy = Policy(spec, found[0])
+        found = trial_by_number(s, trial)
+        if found is None:
+            n = sum(counts(s).values())
+            raise SweeperError(f"study {study!r} has no trial {trial} (trials 0-{n - 1})")
+        policy = Policy(spec, found)
         with _progress_bar(f"filming trial {trial}") as bar:
             task = bar.add_task("video", total=None)
             n = record(
@@ -429,22 +434,19 @@ def dashboard(
     artifacts: str = typer.Option("runs", "--artifacts", help="The sweeps' artifacts folder."),
 ) -> None:
     """Serve optuna-dashboard on the study storage with the artifact store of the sweeps."""
-    from optuna.artifacts import FileSystemArtifactStore
     from optuna_dashboard import run_server
 
-    from sweeper.store import ARTIFACT_STORE
+    from sweeper.store import artifact_store
 
     try:
         store = open_storage(storage)
     except SweeperError as exc:
         _fail(exc)
-    artifact_dir = Path(artifacts) / ARTIFACT_STORE
-    artifact_dir.mkdir(parents=True, exist_ok=True)
     console.print(
         f"optuna-dashboard on http://{host}:{port}/ for {redact(storage)} (Ctrl-C stops it)",
         highlight=False,
     )
-    run_server(store, host=host, port=port, artifact_store=FileSystemArtifactStore(artifact_dir))
+    run_server(store, host=host, port=port, artifact_store=artifact_store(artifacts))
 
 
 if __name__ == "__main__":

@@ -13,30 +13,31 @@ import logging
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import optuna
 import ray
 
-from sweeper import sql
-from sweeper.expand import expand, trial_for
-from sweeper.lease import DEFAULT_STALE_AFTER_S, Lease, requeue
+from sweeper.expand import trial_for
+from sweeper.lease import DEFAULT_STALE_AFTER_S, Lease
+from sweeper.search import SearchPolicy, policy_for
 from sweeper.spec import SweepSpec
 from sweeper.store import (
+    Claimed,
+    Study,
     attach_artifacts,
     best_value,
     check_same_spec,
     counts,
     create_study,
-    distributions,
     enqueue,
+    finish,
+    identify,
     load_study,
     open_storage,
-    rdb,
     save_spec,
     study_exists,
+    use_sampler,
 )
 from sweeper.tasks import (
     Trainer,
@@ -69,11 +70,12 @@ def trial_dir(spec: SweepSpec, config_id: str, seed: int) -> Path:
 
 
 class Driver:
-    """Runs one study to completion on Ray, side by side with any other drivers of it."""
+    """Runs one study to completion on Ray, side by side with any other drivers of it; its
+    search policy (by default the spec's) says which trials to run."""
 
     def __init__(
         self,
-        study: optuna.Study,
+        study: Study,
         spec: SweepSpec,
         storage_url: str,
         max_parallel: int | None = None,
@@ -81,7 +83,9 @@ class Driver:
         stop_at: float | None = None,
         stale_after: float = DEFAULT_STALE_AFTER_S,
         trainer: Trainer | None = None,
+        policy: SearchPolicy | None = None,
     ) -> None:
+        self.policy = policy or policy_for(spec)
         self.stop_at = stop_at
         self.study = study
         self.spec = spec
@@ -90,9 +94,9 @@ class Driver:
         self.max_parallel = max_parallel
         self.progress = progress
         self.trainer = trainer
-        self.dists = distributions(spec)
+        self.dists = self.policy.distributions()
         self.lease = Lease(study, stale_after)
-        self.in_flight: dict[ray.ObjectRef, Running] = {}
+        self.in_flight: dict[ray.ObjectRef, Claimed] = {}
         self.started = time.time()
         self.done_at_start = counts(study)["complete"]
         self.last_recovery = -math.inf
@@ -104,39 +108,30 @@ class Driver:
         return len(self.lease.recover())
 
     def _can_ask(self, c: dict[str, int]) -> bool:
-        if self._stopped():
-            return False
-        if self.spec.search in ("grid", "guideline"):
-            return c["waiting"] > 0
-        made = sum(c.values()) - c["fail"]
-        return c["waiting"] > 0 or made < (self.spec.budget or 0)
+        return not self._stopped() and self.policy.may_ask(c)
 
-    def _next_trial(self) -> Running | None:
-        """A claimed waiting trial, or (random/TPE) a new one; None when another driver
+    def _next_trial(self) -> Claimed | None:
+        """A claimed waiting trial, or one the policy asks for; None when another driver
         claimed the waiting ones first."""
         got = self.lease.claim()
         if got is not None:
-            return Running(*got)
-        if self.spec.search not in ("random", "tpe"):
-            return None
-        trial = self.study.ask(fixed_distributions=self.dists)
-        self.lease.hold(trial._trial_id, trial.number, new=True)
-        return Running(trial._trial_id, trial.number, dict(trial.user_attrs), trial)
+            return got
+        got = self.policy.ask(self.study)
+        if got is not None:
+            self.lease.hold(got.trial_id, got.number, new=True)
+        return got
+
+    def _identity(self, params: dict[str, Any]) -> dict[str, Any]:
+        """A trial's identity from its params (an asked one, or one an older version
+        enqueued)."""
+        config = trial_for(self.spec, params, int(params.pop("seed")))
+        return {"config_id": config.config_id, "seed": config.seed, "reward": config.reward}
 
     def _dispatch(self) -> bool:
         run = self._next_trial()
         if run is None:
             return False
-        if not {"config_id", "seed", "reward"} <= set(run.attrs):  # asked, or enqueued by an
-            trial = run.live(self.study)  # older version: the identity comes from its params
-            for name, dist in self.dists.items():
-                if name not in trial.params:
-                    trial._suggest(name, dist)
-            params = dict(trial.params)
-            config = trial_for(self.spec, params, int(params.pop("seed")))
-            run.attrs.update(config_id=config.config_id, seed=config.seed, reward=config.reward)
-            for k in ("config_id", "seed", "reward"):
-                trial.set_user_attr(k, run.attrs[k])
+        identify(self.study, run, self.dists, self._identity)
         seed = int(run.attrs["seed"])
         directory = trial_dir(self.spec, run.attrs["config_id"], seed)
         ref = run_remote.options(
@@ -153,7 +148,7 @@ class Driver:
         self.in_flight[ref] = run
         return True
 
-    def _tell(self, run: Running, result: dict[str, Any]) -> None:
+    def _tell(self, run: Claimed, result: dict[str, Any]) -> None:
         try:
             if not _record_result(self.study, self.spec, run, result, self.lease.name):
                 log.warning(
@@ -170,9 +165,7 @@ class Driver:
             return
         done_now = c["complete"] - self.done_at_start
         elapsed = time.time() - self.started
-        left = c["waiting"] + c["running"]
-        if self.spec.search in ("random", "tpe"):
-            left = max(left, (self.spec.budget or 0) - c["complete"] - c["pruned"])
+        left = self.policy.left(c)
         eta = elapsed / done_now * left if done_now else None
         self.progress(
             {
@@ -191,19 +184,14 @@ class Driver:
 
     def run(self) -> dict[str, int]:
         """Run the study to its end; Ctrl-C re-enqueues the running trials."""
-        if counts(self.study)["waiting"] or self.spec.search != "grid":
+        if counts(self.study)["waiting"] or self.policy.proposes:
             warm_workers(self.parallel_limit(), self.spec.resources.cpus)
         self.lease.start()
         try:
-            if self.spec.search != "guideline":
-                return self.drain()
-            from sweeper.autotune import GuidelineTuner
-
-            tuner = GuidelineTuner(self.study, self.spec, self.stop_at)
             while True:
-                self.drain()
-                if not tuner.advance():
-                    return counts(self.study)
+                final = self.drain()
+                if not self.policy.after_round(self.study, self.stop_at):
+                    return final
         finally:
             self.lease.stop()
 
@@ -219,7 +207,7 @@ class Driver:
         return c
 
     def drain(self) -> dict[str, int]:
-        """Dispatch until every waiting (or, for random/TPE, budgeted) trial is told and no
+        """Dispatch until the policy asks for no more trials, every one is told and no
         other driver still runs one (a killed driver's trials are taken over when stale)."""
         limit = self.parallel_limit()
         try:
@@ -260,31 +248,12 @@ class Driver:
         """Stop running trials; mark them so that resume runs them again (from checkpoints)."""
         for ref, run in self.in_flight.items():
             ray.cancel(ref, force=True)
-            reason = {"fail_reason": "interrupted by the user; re-enqueued"}
-            if sql.finish(rdb(self.study), run.trial_id, "FAIL", None, reason, []):
-                requeue(self.study, rdb(self.study).get_trial(run.trial_id))
-            self.lease.release(run.trial_id)
+            self.lease.give_up(run.trial_id, "interrupted by the user; re-enqueued")
         self.in_flight.clear()
 
 
-@dataclass
-class Running:
-    """A trial this driver holds: its id, number and user attributes."""
-
-    trial_id: int
-    number: int
-    attrs: dict[str, Any]
-    trial: optuna.trial.Trial | None = None
-
-    def live(self, study: optuna.Study) -> optuna.trial.Trial:
-        """The Optuna trial (built when needed: it reads the whole trial back)."""
-        if self.trial is None:
-            self.trial = optuna.trial.Trial(study, self.trial_id)
-        return self.trial
-
-
 def _record_result(
-    study: optuna.Study, spec: SweepSpec, run: Running, result: dict[str, Any], by: str
+    study: Study, spec: SweepSpec, run: Claimed, result: dict[str, Any], by: str
 ) -> bool:
     """Write a trial's result (and `by`, the driver that ran it) to the study and finish it,
     in one transaction; False when it was no longer RUNNING (taken over by another driver)."""
@@ -297,14 +266,14 @@ def _record_result(
     if state != "complete":
         name = "PRUNED" if state == "pruned" else "FAIL"
         reason = {"fail_reason": result.get("reason", "unknown error")}
-        return sql.finish(rdb(study), run.trial_id, name, None, reason, [])
+        return finish(study, run.trial_id, name, attrs=reason)
     art = result["artifacts"]
     files = [f for f in (art["evaluation"], art["model"]) if Path(f).is_file()]
     if files:  # for optuna-dashboard
-        attach_artifacts(run.live(study), files, spec.artifacts)
+        attach_artifacts(study, run, files, spec.artifacts)
     attrs = {field: result[field] for field in RESULT_FIELDS} | {"driver": by}
     curve = [(int(step), float(v)) for step, v in result["curve"]]
-    return sql.finish(rdb(study), run.trial_id, "COMPLETE", objective, attrs, curve)
+    return finish(study, run.trial_id, "COMPLETE", objective, attrs, curve)
 
 
 def submit(
@@ -330,17 +299,19 @@ def submit(
     return _run(study, spec, url, address, max_parallel, progress, **options)
 
 
-def prepare(spec: SweepSpec, url: str, extend: bool = False) -> optuna.Study:
+def prepare(spec: SweepSpec, url: str, extend: bool = False) -> Study:
     """The study of `spec` in the storage, created or checked against the stored spec (and
-    extended with `extend`), with its grid trials enqueued."""
+    extended with `extend`), with its search policy's first trials enqueued."""
     storage = open_storage(url)
+    policy = policy_for(spec)
     if study_exists(storage, spec.study):
         study, old = load_study(spec.study, storage)
         check_same_spec(old, spec, extend)
         save_spec(study, spec)
+        use_sampler(study, policy.sampler())
     else:
-        study = create_study(spec, storage)
-    enqueue(study, expand(spec) if spec.search == "grid" else [])
+        study = create_study(spec, storage, policy.sampler())
+    enqueue(study, policy.first_trials())
     return study
 
 
@@ -357,14 +328,15 @@ def resume(
     """Finish a stored study, or help the drivers already running it: leftover trials run
     again, finished ones never, live drivers' trials are left to them."""
     study, spec = load_study(name, open_storage(storage_url))
-    if spec.search == "grid":
-        enqueue(study, expand(spec))
+    policy = policy_for(spec)
+    use_sampler(study, policy.sampler())
+    enqueue(study, policy.first_trials())
     options = {"stale_after": stale_after, "trainer": trainer}
     return _run(study, spec, storage_url, address, max_parallel, progress, **options)
 
 
 def _run(
-    study: optuna.Study,
+    study: Study,
     spec: SweepSpec,
     url: str,
     address: str | None,

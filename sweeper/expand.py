@@ -61,8 +61,9 @@ def expand(spec: SweepSpec) -> list[TrialConfig]:
     return list(trials.values())
 
 
-def summary(spec: SweepSpec, trials: list[TrialConfig]) -> dict[str, Any]:
-    """Counts of an expansion, as `sweeper validate` prints them."""
+def summary(spec: SweepSpec, trials: list[TrialConfig], planned: int | None) -> dict[str, Any]:
+    """Counts of a sweep, as `sweeper validate` prints them: the trials enqueued first and
+    how many the search plans in all."""
     configs = {t.config_id for t in trials}
     return {
         "study": spec.study,
@@ -70,7 +71,6 @@ def summary(spec: SweepSpec, trials: list[TrialConfig]) -> dict[str, Any]:
         "search": spec.search,
         "configs": len(configs),
         "seeds": len(spec.seeds),
-        "trials": len(trials) if spec.search == "grid" else spec.budget,
-        "total_steps": (len(trials) if spec.search == "grid" else spec.budget or 0)
-        * spec.train.total_timesteps,
+        "trials": planned,
+        "total_steps": (planned or 0) * spec.train.total_timesteps,
     }

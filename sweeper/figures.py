@@ -15,14 +15,13 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-import optuna  # noqa: E402
 from matplotlib.axes import Axes  # noqa: E402
 from matplotlib.container import BarContainer, ErrorbarContainer  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.ticker import NullFormatter  # noqa: E402
-from optuna.trial import TrialState  # noqa: E402
 
 from envs.rewards import WEIGHT_FIELDS  # noqa: E402
+from sweeper.store import Study, param_importances, trials  # noqa: E402
 
 EFFORT_COLOURS = {
     "zero": "#7f7f7f",
@@ -161,10 +160,10 @@ def sensitivity_figure(configs: list[dict[str, Any]], weight: str, metric: str) 
     return fig
 
 
-def curves_figure(study: optuna.Study, configs: list[dict[str, Any]], metric: str) -> Figure:
+def curves_figure(study: Study, configs: list[dict[str, Any]], metric: str) -> Figure:
     """The objective during training, per configuration (mean over its seeds)."""
     by_config: dict[str, dict[int, list[float]]] = defaultdict(lambda: defaultdict(list))
-    for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)):
+    for t in trials(study, ("COMPLETE",)):
         for step, value in t.intermediate_values.items():
             if not math.isnan(value):
                 by_config[t.user_attrs.get("config_id")][step].append(value)
@@ -192,22 +191,17 @@ def curves_figure(study: optuna.Study, configs: list[dict[str, Any]], metric: st
     return fig
 
 
-def importance_figure(study: optuna.Study, params: list[str], metric: str) -> Figure | None:
+def importance_figure(study: Study, params: list[str], metric: str) -> Figure | None:
     """Which swept reward fields matter for a metric (Optuna's fANOVA importances)."""
     done = [
         t
-        for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
+        for t in trials(study, ("COMPLETE",))
         if metric in t.user_attrs.get("metrics", {}) and all(p in t.params for p in params)
     ]
     if len(done) < 3:
         return None
     try:
-        scores = optuna.importance.get_param_importances(
-            study,
-            evaluator=optuna.importance.FanovaImportanceEvaluator(seed=0),
-            params=params,
-            target=lambda t: t.user_attrs["metrics"][metric],
-        )
+        scores = param_importances(study, params, lambda t: t.user_attrs["metrics"][metric])
     except (ValueError, RuntimeError):  # e.g. every trial has the same value
         return None
     fig, ax = plt.subplots(figsize=(5.5, 0.5 * len(scores) + 1.5))

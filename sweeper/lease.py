@@ -22,7 +22,7 @@ from typing import Any
 import optuna
 
 from sweeper import sql
-from sweeper.store import enqueue_rows, rdb, retrying
+from sweeper.store import Claimed, enqueue_rows, finish, rdb, retrying, study_id
 
 DEFAULT_STALE_AFTER_S = 60.0
 DRIVER_PREFIX = "sweeper:driver:"
@@ -78,13 +78,13 @@ class Lease:
             self._thread.join(timeout=30)
         self._record(ended="stopped")
 
-    def claim(self) -> tuple[int, int, dict[str, Any]] | None:
-        """Claim the first waiting trial and hold it: its id, number and user attributes;
-        None when none is waiting."""
-        got = retrying("claim", sql.claim)(self.storage, self.study._study_id)
-        if got is not None:
-            self.hold(got[0], got[1])
-        return got
+    def claim(self) -> Claimed | None:
+        """Claim the first waiting trial and hold it; None when none is waiting."""
+        got = retrying("claim", sql.claim)(self.storage, study_id(self.study))
+        if got is None:
+            return None
+        self.hold(got[0], got[1])
+        return Claimed(*got)
 
     def hold(self, trial_id: int, number: int, new: bool = False) -> None:
         """Count a trial as held; `new`: one `ask` created, which has no heartbeat yet."""
@@ -97,10 +97,17 @@ class Lease:
         with self._lock:
             self.held.pop(trial_id, None)
 
+    def give_up(self, trial_id: int, reason: str) -> None:
+        """Fail a held trial with `reason`, re-enqueue it (it continues from its checkpoint)
+        and release it."""
+        if finish(self.study, trial_id, "FAIL", attrs={"fail_reason": reason}):
+            requeue(self.study, self.storage.get_trial(trial_id))
+        self.release(trial_id)
+
     def recover(self) -> list[int]:
         """Fail and re-enqueue the study's trials whose heartbeat is older than stale_after;
         returns the numbers of those this driver took over."""
-        sid = self.study._study_id
+        sid = study_id(self.study)
         reason = (
             f"its driver sent no heartbeat for {self.stale_after:g} s (--stale-after); re-enqueued"
         )
@@ -129,7 +136,7 @@ class Lease:
         with self._lock:
             numbers = sorted(self.held.values())
         self.storage.set_study_system_attr(
-            self.study._study_id,
+            study_id(self.study),
             self.key,
             {
                 "host": self.host,
@@ -147,12 +154,12 @@ class Lease:
         for key, rec in drivers(self.study).items():
             if key != self.key and time.time() - rec["heartbeat"] > self.stale_after:
                 rec = rec | {"ended": "no heartbeat: presumed dead, its trials taken over"}
-                self.storage.set_study_system_attr(self.study._study_id, key, rec)
+                self.storage.set_study_system_attr(study_id(self.study), key, rec)
 
 
 def drivers(study: optuna.Study, live_only: bool = True) -> dict[str, dict[str, Any]]:
     """The drivers recorded in a study (by default those that have not ended)."""
-    attrs = rdb(study).get_study_system_attrs(study._study_id)
+    attrs = rdb(study).get_study_system_attrs(study_id(study))
     return {
         k: v
         for k, v in attrs.items()

@@ -15,10 +15,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-import optuna
 from jinja2 import Environment, PackageLoader, StrictUndefined
 from matplotlib.figure import Figure
-from optuna.trial import TrialState
 
 from envs.rewards import WEIGHT_FIELDS
 from sweeper import results
@@ -35,6 +33,7 @@ from sweeper.figures import (
 )
 from sweeper.guideline import GuidelineParams, story
 from sweeper.spec import SweepSpec
+from sweeper.store import Study, trials
 
 Progress = Callable[[str], None]
 TEMPLATES = Environment(
@@ -69,7 +68,7 @@ Plan = tuple[str, dict[str, Any], Callable[[], "Figure | None"]]
 """A figure to draw: its name, what figures.json says of it, and how to draw it."""
 
 
-def _plans(study: optuna.Study, spec: SweepSpec, configs: list[dict[str, Any]]) -> list[Plan]:
+def _plans(study: Study, spec: SweepSpec, configs: list[dict[str, Any]]) -> list[Plan]:
     """The figures a study calls for, from what it varies."""
     metrics, swept = metrics_of(spec, configs), varied(configs)
     plans: list[Plan] = [
@@ -134,7 +133,7 @@ def _draw(plans: list[Plan], out: Path, say: Progress) -> list[dict[str, str]]:
 
 
 def build(
-    study: optuna.Study,
+    study: Study,
     spec: SweepSpec,
     out: Path,
     frames: bool = True,
@@ -155,14 +154,14 @@ def build(
 
 
 def _key_frames(
-    study: optuna.Study, spec: SweepSpec, configs: list[dict[str, Any]], say: Progress
+    study: Study, spec: SweepSpec, configs: list[dict[str, Any]], say: Progress
 ) -> dict[str, list[str]]:
     """Start, middle and end of the first evaluation episode of one seed per configuration."""
     from sweeper.errors import SweeperError
     from sweeper.video import Policy, key_frames
 
     first: dict[str, Any] = {}
-    for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)):
+    for t in trials(study, ("COMPLETE",)):
         first.setdefault(t.user_attrs.get("config_id"), t)
     pictures = {}
     for k, c in enumerate(configs, 1):
@@ -177,7 +176,7 @@ def _key_frames(
 
 
 def _page(
-    study: optuna.Study,
+    study: Study,
     spec: SweepSpec,
     configs: list[dict[str, Any]],
     figures: list[dict[str, str]],

@@ -8,9 +8,8 @@ from collections import defaultdict
 from collections.abc import Iterable
 from typing import Any
 
-import optuna
-
 from sweeper.errors import SweeperError
+from sweeper.store import Study
 from sweeper.store import records as all_records
 
 ALLOWED = (
@@ -83,7 +82,7 @@ def matches(code: Any, expr: str, record: dict[str, Any], known: Iterable[str] =
         return False
 
 
-def trials(study: optuna.Study, where: str | None = None) -> list[dict[str, Any]]:
+def trials(study: Study, where: str | None = None) -> list[dict[str, Any]]:
     """The study's trials as records, those that pass `where` when it is given."""
     records = all_records(study)
     if where:

@@ -6,11 +6,10 @@ from __future__ import annotations
 import time
 from typing import Any
 
-import optuna
-
 from sweeper.driver import prepare
 from sweeper.errors import SweeperError
 from sweeper.spec import SweepSpec
+from sweeper.store import Study
 
 JOB_ATTR = "ray_job"
 FINAL_STATES = ("STOPPED", "SUCCEEDED", "FAILED")
@@ -50,7 +49,7 @@ def submit_job(spec: SweepSpec, storage_url: str, cluster: str, extend: bool = F
     return job_id
 
 
-def job_state(study: optuna.Study) -> str | None:
+def job_state(study: Study) -> str | None:
     """The Ray Job state of a study submitted with --cluster (None for local studies)."""
     job = study.user_attrs.get(JOB_ATTR)
     if not job:
@@ -63,7 +62,7 @@ def job_state(study: optuna.Study) -> str | None:
         return "UNKNOWN (job not found)"
 
 
-def cancel(study: optuna.Study, timeout_s: float = 60.0) -> str:
+def cancel(study: Study, timeout_s: float = 60.0) -> str:
     """Stop a study's job: its driver re-enqueues running trials (they keep their checkpoints)
     and exits. Returns the job's final state."""
     job = study.user_attrs.get(JOB_ATTR)

@@ -223,16 +223,9 @@ class SweepSpec(Strict):
 
     @model_validator(mode="after")
     def _search(self) -> SweepSpec:
-        distributions = [
-            f for f in RewardSpace.model_fields if is_distribution(getattr(self.reward, f))
-        ]
-        if self.search == "grid" and distributions:
-            raise ValueError(
-                f"reward.{distributions[0]}: a distribution needs search: random or tpe "
-                "(grid search takes lists)"
-            )
-        if self.search in ("random", "tpe") and self.budget is None:
-            raise ValueError(f"budget: search {self.search!r} needs a number of trials")
+        from sweeper.search import policy_for  # the policies build on the spec
+
+        policy_for(self).check()
         return self
 
     @property

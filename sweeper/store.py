@@ -1,179 +1,52 @@
 """The study store: one Optuna study per sweep on RDB storage (SQLite file or PostgreSQL).
 
-The spec is saved with the study, so everything later (resume, status, results) needs only the
-study name and the storage URL.
+With `sweeper.sql` (the queries) and `sweeper.lease` (claims and heartbeats) this is the only
+code that touches Optuna's studies and trials: trial identity (config_id, seed), states,
+enqueue, records, artifacts. The spec is saved with the study, so everything later (resume,
+status, results) needs only the study name and the storage URL.
 """
 
 from __future__ import annotations
 
-import functools
-import logging
-import re
-import time
+import weakref
 from collections.abc import Callable
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import optuna
-from optuna.distributions import BaseDistribution, CategoricalDistribution, FloatDistribution
+from optuna.distributions import (
+    BaseDistribution,
+    CategoricalDistribution,
+    FloatDistribution,
+    IntDistribution,
+)
 from optuna.trial import FrozenTrial, TrialState
-from sqlalchemy import event
-from sqlalchemy import exc as sa_exc
-from sqlalchemy.engine import make_url
 
 from envs.rewards import DISTANCE_KINDS, EFFORT_MODELS
 from sweeper import sql
 from sweeper.errors import SpecError, StoreError
-from sweeper.expand import REWARD_FIELDS, TrialConfig
-from sweeper.spec import Choice, LogUniform, SweepSpec, Uniform, parse_spec
+from sweeper.expand import TrialConfig
+from sweeper.spec import SweepSpec, parse_spec
+from sweeper.storage import open_storage, redact, retrying
 
 optuna.logging.set_verbosity(optuna.logging.WARNING)
 
-SQLITE_BUSY_TIMEOUT_S = 60
-RETRY_ATTEMPTS = 7  # waits 0.5, 1, 2, 4, 8, 16 s: a database restart of up to ~30 s
-RETRY_FIRST_WAIT_S = 0.5
-APPLICATION_NAME = "reward-sweeper"  # how our PostgreSQL connections name themselves
-log = logging.getLogger(__name__)
+Study = optuna.Study  # what other modules annotate a study with
+StoredTrial = FrozenTrial  # a trial as read from the store
+Sampler = optuna.samplers.BaseSampler
 WIDE = FloatDistribution(0.0, 1e9)
-OPEN_ATTEMPTS = 5
-# what SQLAlchemy says when two processes create a fresh database's tables at once
-SCHEMA_RACE = ("UNIQUE constraint", "already exists", "database is locked")
-
-
-def redact(url: str) -> str:
-    """The URL with any password replaced by ***."""
-    return re.sub(r"(://[^:/@]+:)[^@]*@", r"\1***@", url)
-
-
-def describe_failure(url: str, exc: Exception) -> str:
-    """Why a storage URL cannot be opened: host, port and database, never the password."""
-    first_line = redact(str(exc)).splitlines()[0] if str(exc) else type(exc).__name__
-    if password := _password(url):
-        first_line = first_line.replace(password, "***")
-    try:
-        u = make_url(url)
-    except Exception:
-        return f"storage URL {redact(url)!r} is not valid: {first_line}"
-    where = f"database {u.database!r}"
-    if u.host:
-        where = f"host {u.host}, port {u.port or 'default'}, {where}"
-    return f"cannot open storage {redact(url)} ({where}): {first_line}"
-
-
-def _password(url: str) -> str | None:
-    try:
-        return make_url(url).password
-    except Exception:
-        return None
-
-
-def _connection_lost(exc: BaseException) -> bool:
-    """True when an error (or what caused it) is the database connection failing."""
-    seen: BaseException | None = exc
-    while seen is not None:
-        if isinstance(seen, (sa_exc.OperationalError, sa_exc.InterfaceError)):
-            return True
-        if isinstance(seen, sa_exc.DBAPIError) and seen.connection_invalidated:
-            return True
-        seen = seen.__cause__ or seen.__context__
-    return False
-
-
-def retrying(name: str, method: Callable[..., Any]) -> Callable[..., Any]:
-    @functools.wraps(method)
-    def call(self: optuna.storages.RDBStorage, *args: Any, **kwargs: Any) -> Any:
-        for attempt in range(RETRY_ATTEMPTS):
-            try:
-                return method(self, *args, **kwargs)
-            except optuna.exceptions.UpdateFinishedTrialError:
-                # a retried state change whose first try committed before the connection broke
-                if attempt > 0 and name == "set_trial_state_values":
-                    return True
-                raise
-            except Exception as exc:
-                if attempt + 1 == RETRY_ATTEMPTS or not _connection_lost(exc):
-                    raise
-                wait = RETRY_FIRST_WAIT_S * 2**attempt
-                log.warning(
-                    "storage %s failed (%s); retrying in %.1f s",
-                    name,
-                    redact(str(exc).splitlines()[0]),
-                    wait,
-                )
-                time.sleep(wait)
-        raise AssertionError("unreachable")
-
-    return call
-
-
-class RetryingRDBStorage(optuna.storages.RDBStorage):
-    """RDB storage whose every operation is retried with exponential backoff when the database
-    connection drops (a restarted server, a killed backend, a network blip). Reads and updates
-    are safe to repeat; a state change that did commit before the error is recognised."""
-
-
-# the storage API, plus the internals that Optuna's caching layer calls directly
-_INTERNAL = ("_create_new_trial", "_set_trial_param", "_get_trials", "_get_best_trial_id")
-for _name in [*dir(optuna.storages.BaseStorage), *_INTERNAL]:
-    _method = getattr(optuna.storages.RDBStorage, _name, None)
-    if callable(_method) and (not _name.startswith("_") or _name in _INTERNAL):
-        if _name not in ("remove_session", "check_trial_is_updatable"):
-            setattr(RetryingRDBStorage, _name, retrying(_name, _method))
-
-
-def _serialise_sqlite(storage: optuna.storages.RDBStorage) -> None:
-    """SQLite in WAL mode (a commit costs microseconds instead of an fsync; a process killed
-    meanwhile loses nothing, a power cut may lose the last commits, never the database), with
-    every transaction `BEGIN IMMEDIATE`: Optuna's read-then-update steps (a state change
-    checks the current state first) are atomic across processes, as FOR UPDATE makes them on
-    PostgreSQL. WAL needs the file on a local disk; several machines share PostgreSQL."""
-    engine = storage.engine
-
-    @event.listens_for(engine, "connect")
-    def _pragmas(dbapi_conn: Any, _record: Any) -> None:
-        dbapi_conn.execute("PRAGMA journal_mode=WAL")
-        dbapi_conn.execute("PRAGMA synchronous=NORMAL")
-
-    @event.listens_for(engine, "begin")
-    def _begin(conn: Any) -> None:
-        conn.exec_driver_sql("BEGIN IMMEDIATE")
-
-    engine.dispose()  # connections opened before the listeners get them on reconnecting
-
-
-def open_storage(url: str) -> optuna.storages.RDBStorage:
-    """RDB storage for a URL, retrying dropped connections; SQLite gets a generous busy
-    timeout and serialised transactions, PostgreSQL checks pooled connections before use."""
-    kwargs: dict[str, Any] = {}
-    if url.startswith("sqlite"):
-        # isolation_level None: the "begin" listener, not pysqlite, opens transactions
-        kwargs = {"connect_args": {"timeout": SQLITE_BUSY_TIMEOUT_S, "isolation_level": None}}
-    else:
-        kwargs = {"pool_pre_ping": True}
-        if url.startswith("postgresql"):
-            kwargs["connect_args"] = {"application_name": APPLICATION_NAME}
-    for attempt in range(OPEN_ATTEMPTS):
-        try:
-            storage = RetryingRDBStorage(url, engine_kwargs=kwargs)
-        except Exception as exc:
-            # two processes creating a fresh database race on its schema, or the connection
-            # dropped while checking it: try again
-            again = any(m in str(exc) for m in SCHEMA_RACE) or _connection_lost(exc)
-            if attempt + 1 < OPEN_ATTEMPTS and again:
-                time.sleep(0.2 * (attempt + 1))
-                continue
-            raise StoreError(describe_failure(url, exc)) from None
-        if url.startswith("sqlite"):
-            _serialise_sqlite(storage)
-        return storage
-    raise AssertionError("unreachable")
-
-
-def sampler_for(spec: SweepSpec) -> optuna.samplers.BaseSampler:
-    seed = spec.seeds[0]  # repeated studies with other seeds sample other points
-    if spec.search == "tpe":
-        return optuna.samplers.TPESampler(seed=seed, n_startup_trials=min(5, spec.budget or 5))
-    return optuna.samplers.RandomSampler(seed=seed)
+# the params of an enqueued (grid or guideline) trial
+QUEUED: dict[str, BaseDistribution] = {
+    "bonus_weight": WIDE,
+    "distance_weight": WIDE,
+    "effort_weight": WIDE,
+    "distance_kind": CategoricalDistribution(DISTANCE_KINDS),
+    "effort_model": CategoricalDistribution(EFFORT_MODELS),
+    "seed": IntDistribution(-(2**31), 2**31),
+}
+Reporter = Callable[[int, float], bool]  # (step, value) -> whether to prune
+_STUDY_IDS: weakref.WeakKeyDictionary[optuna.Study, int] = weakref.WeakKeyDictionary()
 
 
 def pruner_for(spec: SweepSpec) -> optuna.pruners.BasePruner:
@@ -187,15 +60,28 @@ def pruner_for(spec: SweepSpec) -> optuna.pruners.BasePruner:
 
 
 def study_exists(storage: optuna.storages.BaseStorage, name: str) -> bool:
-    return any(s.study_name == name for s in storage.get_all_studies())
+    return name in study_names(storage)
 
 
-def create_study(spec: SweepSpec, storage: optuna.storages.BaseStorage) -> optuna.Study:
+def study_names(storage: optuna.storages.BaseStorage) -> list[str]:
+    return [s.study_name for s in storage.get_all_studies()]
+
+
+def study_sizes(storage: optuna.storages.BaseStorage) -> list[tuple[str, int]]:
+    """(name, number of trials) of every study in a storage."""
+    found = optuna.get_all_study_summaries(storage, include_best_trial=False)
+    return [(s.study_name, s.n_trials) for s in found]
+
+
+def create_study(
+    spec: SweepSpec, storage: optuna.storages.BaseStorage, sampler: Sampler | None = None
+) -> optuna.Study:
+    """A new study of `spec` that asks `sampler` (a search policy's) for new trials."""
     study = optuna.create_study(
         study_name=spec.study,
         storage=storage,
         direction="maximize",
-        sampler=sampler_for(spec),
+        sampler=sampler,
         pruner=pruner_for(spec),
     )
     save_spec(study, spec)
@@ -210,32 +96,24 @@ def save_spec(study: optuna.Study, spec: SweepSpec) -> None:
 
 
 def load_study(name: str, storage: optuna.storages.BaseStorage) -> tuple[optuna.Study, SweepSpec]:
-    """A stored study with its spec, and the sampler and pruner the spec asks for."""
+    """A stored study with its spec and the pruner the spec asks for (see `use_sampler`)."""
     if not study_exists(storage, name):
-        names = [s.study_name for s in storage.get_all_studies()]
+        names = study_names(storage)
         from envs.errors import nearest
 
         raise StoreError(
             f"no study {name!r} in this storage; studies: {', '.join(names) or 'none'}"
             f"{nearest(name, names)}"
         )
-    raw = optuna.load_study(study_name=name, storage=storage)
-    spec = parse_spec(raw.user_attrs["spec"], f"study {name}")
-    study = optuna.load_study(
-        study_name=name, storage=storage, sampler=sampler_for(spec), pruner=pruner_for(spec)
-    )
+    study = optuna.load_study(study_name=name, storage=storage)
+    spec = parse_spec(study.user_attrs["spec"], f"study {name}")
+    study.pruner = pruner_for(spec)
     return study, spec
 
 
-# the params of an enqueued (grid or guideline) trial
-QUEUED: dict[str, BaseDistribution] = {
-    "bonus_weight": WIDE,
-    "distance_weight": WIDE,
-    "effort_weight": WIDE,
-    "distance_kind": CategoricalDistribution(DISTANCE_KINDS),
-    "effort_model": CategoricalDistribution(EFFORT_MODELS),
-    "seed": optuna.distributions.IntDistribution(-(2**31), 2**31),
-}
+def use_sampler(study: optuna.Study, sampler: Sampler) -> None:
+    """Let `sampler` (a search policy's) propose the study's new trials."""
+    study.sampler = sampler
 
 
 def check_same_spec(old: SweepSpec, new: SweepSpec, extend: bool) -> None:
@@ -257,30 +135,17 @@ def check_same_spec(old: SweepSpec, new: SweepSpec, extend: bool) -> None:
     raise SpecError(f"study {new.study!r} exists with a different spec ({shown}); {hint}")
 
 
-def distributions(spec: SweepSpec) -> dict[str, BaseDistribution]:
-    """The distributions of a trial's params; the same for every trial of a study."""
-    if spec.search in ("grid", "guideline"):
-        return dict(QUEUED)
-    dists: dict[str, BaseDistribution] = {}
-    for field in REWARD_FIELDS:
-        axis = getattr(spec.reward, field)
-        if isinstance(axis, LogUniform):
-            dists[field] = FloatDistribution(*axis.loguniform, log=True)
-        elif isinstance(axis, Uniform):
-            dists[field] = FloatDistribution(*axis.uniform)
-        elif isinstance(axis, Choice):
-            dists[field] = CategoricalDistribution(axis.choice)
-        elif isinstance(axis, list):
-            dists[field] = CategoricalDistribution(axis)
-        else:
-            dists[field] = CategoricalDistribution([axis])
-    dists["seed"] = CategoricalDistribution(spec.seeds)
-    return dists
-
-
 def rdb(study: optuna.Study) -> optuna.storages.RDBStorage:
-    """The RDB storage under a study (Optuna wraps it in a cache)."""
+    """The RDB storage under a study (Optuna wraps it in a cache and has no public accessor:
+    the one private attribute read outside Optuna)."""
     return getattr(study._storage, "_backend", study._storage)
+
+
+def study_id(study: optuna.Study) -> int:
+    """The study's id in the storage (looked up once per study object)."""
+    if study not in _STUDY_IDS:
+        _STUDY_IDS[study] = rdb(study).get_study_id_from_name(study.study_name)
+    return _STUDY_IDS[study]
 
 
 def enqueue(study: optuna.Study, trials: list[TrialConfig], **attrs: Any) -> int:
@@ -306,10 +171,11 @@ def enqueue_rows(
     """Enqueue (params, user attrs) rows in one transaction, skipping any whose (config_id,
     seed) a trial that is not FAIL already has (and repeats within `rows`). Returns the new
     trial ids."""
+    sid = study_id(study)
 
     def insert(storage: optuna.storages.RDBStorage) -> list[int]:
-        with sql.study_lock(storage, study._study_id) as conn:
-            known = sql.known_keys(conn, study._study_id)
+        with sql.study_lock(storage, sid) as conn:
+            known = sql.known_keys(conn, sid)
             new = []
             for params, attrs in rows:
                 k = (attrs["config_id"], int(attrs["seed"])) if "config_id" in attrs else None
@@ -317,21 +183,14 @@ def enqueue_rows(
                     new.append((params, attrs))
                 if k is not None:
                     known.add(k)
-            return sql.insert_waiting(conn, study._study_id, new, dists)
+            return sql.insert_waiting(conn, sid, new, dists)
 
     return retrying("enqueue", insert)(rdb(study))
 
 
-def key(trial: FrozenTrial) -> tuple[str, int] | None:
-    attrs = trial.user_attrs
-    if "config_id" in attrs:
-        return (attrs["config_id"], attrs["seed"])
-    return None
-
-
 def counts(study: optuna.Study) -> dict[str, int]:
     """Trials by state, lower-case state names (one GROUP BY, not a read of every trial)."""
-    found = retrying("counts", sql.state_counts)(rdb(study), study._study_id)
+    found = retrying("counts", sql.state_counts)(rdb(study), study_id(study))
     return {s.name.lower(): found.get(s.name, 0) for s in TrialState}
 
 
@@ -343,19 +202,155 @@ def best_value(study: optuna.Study) -> float | None:
         return None
 
 
+def trials(study: optuna.Study, states: tuple[str, ...] | None = None) -> list[FrozenTrial]:
+    """The study's trials (those in `states`, upper-case names, when given), not copied."""
+    wanted = None if states is None else tuple(TrialState[s] for s in states)
+    return study.get_trials(deepcopy=False, states=wanted)
+
+
+def trial_id(study: optuna.Study, number: int) -> int:
+    """The storage id of the study's trial `number` (KeyError when there is none)."""
+    return rdb(study).get_trial_id_from_study_id_trial_number(study_id(study), number)
+
+
+def trial_by_number(study: optuna.Study, number: int) -> FrozenTrial | None:
+    try:
+        return rdb(study).get_trial(trial_id(study, number))
+    except KeyError:
+        return None
+
+
+def fail_waiting(study: optuna.Study, reason: str) -> None:
+    """Fail every waiting trial with `reason` (they are not to be run)."""
+    storage = rdb(study)
+    for t in trials(study, ("WAITING",)):
+        tid = trial_id(study, t.number)
+        storage.set_trial_user_attr(tid, "fail_reason", reason)
+        storage.set_trial_state_values(tid, TrialState.FAIL)
+
+
+@dataclass
+class Claimed:
+    """A trial a driver holds: its id, number and user attributes (and the live Optuna trial,
+    once built)."""
+
+    trial_id: int
+    number: int
+    attrs: dict[str, Any]
+    live: optuna.trial.Trial | None = field(default=None, repr=False)
+
+
+def _live(study: optuna.Study, claimed: Claimed) -> optuna.trial.Trial:
+    """The Optuna trial of a claimed one (built when needed: it reads the whole trial back)."""
+    if claimed.live is None:
+        claimed.live = optuna.trial.Trial(study, claimed.trial_id)
+    return claimed.live
+
+
+def ask(study: optuna.Study, dists: dict[str, BaseDistribution]) -> Claimed:
+    """A new RUNNING trial whose params the study's sampler proposes from `dists`."""
+    trial = study.ask(fixed_distributions=dists)
+    return Claimed(trial_id(study, trial.number), trial.number, dict(trial.user_attrs), trial)
+
+
+IDENTITY = ("config_id", "seed", "reward")
+
+
+def identify(
+    study: optuna.Study,
+    claimed: Claimed,
+    dists: dict[str, BaseDistribution],
+    identity_of: Callable[[dict[str, Any]], dict[str, Any]],
+) -> None:
+    """Give a claimed trial without an identity (asked, or enqueued by an older version) its
+    missing params from `dists` and the identity `identity_of(params)` says (config_id, seed,
+    reward), stored as user attributes. A no-op for a trial that has one."""
+    if set(IDENTITY) <= set(claimed.attrs):
+        return
+    trial = _live(study, claimed)
+    for name, dist in dists.items():
+        if name not in trial.params:
+            _suggest(trial, name, dist)
+    ident = identity_of(dict(trial.params))
+    claimed.attrs.update({k: ident[k] for k in IDENTITY})
+    for k in IDENTITY:
+        trial.set_user_attr(k, claimed.attrs[k])
+
+
+def _suggest(trial: optuna.trial.Trial, name: str, dist: BaseDistribution) -> None:
+    if isinstance(dist, FloatDistribution):
+        trial.suggest_float(name, dist.low, dist.high, step=dist.step, log=dist.log)
+    elif isinstance(dist, IntDistribution):
+        trial.suggest_int(name, dist.low, dist.high, step=dist.step, log=dist.log)
+    elif isinstance(dist, CategoricalDistribution):
+        trial.suggest_categorical(name, dist.choices)
+    else:
+        raise TypeError(f"param {name!r}: unsupported distribution {dist!r}")
+
+
+def finish(
+    study: optuna.Study,
+    trial_id: int,
+    state: str,
+    value: float | None = None,
+    attrs: dict[str, Any] | None = None,
+    curve: list[tuple[int, float]] | None = None,
+) -> bool:
+    """Write a RUNNING trial's result and move it to `state` (COMPLETE, PRUNED, FAIL) in one
+    transaction; False, and nothing written, when it is no longer RUNNING."""
+    return sql.finish(rdb(study), trial_id, state, value, attrs or {}, curve or [])
+
+
+def pruning_reporter(storage_url: str, spec: SweepSpec, trial_id: int) -> Reporter:
+    """A running trial's `report(step, value) -> prune?` (a Ray worker's link to the pruner)."""
+    study = optuna.load_study(
+        study_name=spec.study, storage=open_storage(storage_url), pruner=pruner_for(spec)
+    )
+    live = optuna.trial.Trial(study, trial_id)
+
+    def report(step: int, value: float) -> bool:
+        live.report(value, step)
+        return live.should_prune()
+
+    return report
+
+
+def param_importances(
+    study: optuna.Study, params: list[str], target: Callable[[FrozenTrial], float]
+) -> dict[str, float]:
+    """fANOVA importances of `params` for `target` over the completed trials."""
+    return optuna.importance.get_param_importances(
+        study,
+        evaluator=optuna.importance.FanovaImportanceEvaluator(seed=0),
+        params=params,
+        target=target,
+    )
+
+
 ARTIFACT_STORE = "optuna-artifacts"  # folder under the artifacts root that the dashboard serves
 
 
-def attach_artifacts(trial: optuna.trial.Trial, files: list[str], artifacts_root: str) -> None:
-    """Copy a trial's result files into the Optuna artifact store, for optuna-dashboard."""
-    from optuna.artifacts import FileSystemArtifactStore, upload_artifact
+def artifact_store(artifacts_root: str) -> Any:
+    """The Optuna artifact store under the artifacts root (what optuna-dashboard serves)."""
+    from optuna.artifacts import FileSystemArtifactStore
 
     folder = Path(artifacts_root) / ARTIFACT_STORE
     folder.mkdir(parents=True, exist_ok=True)
-    store = FileSystemArtifactStore(str(folder))
+    return FileSystemArtifactStore(str(folder))
+
+
+def attach_artifacts(
+    study: optuna.Study, claimed: Claimed, files: list[str], artifacts_root: str
+) -> None:
+    """Copy a trial's result files into the Optuna artifact store, for optuna-dashboard."""
+    from optuna.artifacts import upload_artifact
+
+    store = artifact_store(artifacts_root)
     for path in files:
         if Path(path).is_file():
-            upload_artifact(artifact_store=store, file_path=path, study_or_trial=trial)
+            upload_artifact(
+                artifact_store=store, file_path=path, study_or_trial=_live(study, claimed)
+            )
 
 
 RECORD_ATTRS = (
@@ -398,5 +393,5 @@ def record(
 
 def records(study: optuna.Study) -> list[dict[str, Any]]:
     """Every trial's record, read with a few queries (not Optuna's full trials)."""
-    rows = retrying("records", sql.study_rows)(rdb(study), study._study_id, RECORD_ATTRS)
+    rows = retrying("records", sql.study_rows)(rdb(study), study_id(study), RECORD_ATTRS)
     return [record(*row) for row in rows]

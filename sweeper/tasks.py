@@ -9,7 +9,6 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-import optuna
 import ray
 
 from sweeper.errors import SweeperError
@@ -33,21 +32,13 @@ def run_remote(
     """A trial in a Ray worker (`trainer`: `run_trial` unless given). Returns a result, or
     {'state': 'fail'|'pruned', 'reason'}."""
     from sweeper.spec import parse_spec
-    from sweeper.store import open_storage as _open
-    from sweeper.store import pruner_for
+    from sweeper.store import pruning_reporter
     from sweeper.trial import TrialFailed, TrialPruned, run_trial
 
     spec = parse_spec(spec_dict)
     reporter = None
     if spec.pruner != "none":
-        storage = _open(storage_url)
-        study = optuna.load_study(study_name=spec.study, storage=storage, pruner=pruner_for(spec))
-        live = optuna.trial.Trial(study, trial_id)
-
-        def reporter(step: int, value: float) -> bool:
-            live.report(value, step)
-            return live.should_prune()
-
+        reporter = pruning_reporter(storage_url, spec, trial_id)
     try:
         result = (trainer or run_trial)(spec, reward, seed, Path(directory), reporter)
     except TrialPruned as exc:

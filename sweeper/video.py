@@ -8,11 +8,11 @@ from typing import Any
 
 import imageio.v2 as imageio
 import numpy as np
-from optuna.trial import FrozenTrial, TrialState
 
 from envs.rewards import RewardConfig
 from sweeper.errors import SweeperError
 from sweeper.spec import SweepSpec
+from sweeper.store import StoredTrial
 from sweeper.trial import ALGORITHMS, make_env
 
 FPS = 20  # one frame per control step (20 Hz)
@@ -22,8 +22,8 @@ Progress = Callable[[int, int], None]  # (frames done, frames in all)
 class Policy:
     """A completed trial's trained policy and a fresh evaluation env of its reward."""
 
-    def __init__(self, spec: SweepSpec, trial: FrozenTrial) -> None:
-        if trial.state != TrialState.COMPLETE:
+    def __init__(self, spec: SweepSpec, trial: StoredTrial) -> None:
+        if trial.state.name != "COMPLETE":
             raise SweeperError(
                 f"trial {trial.number} is {trial.state.name}; only completed trials have a "
                 "trained policy"

@@ -11,8 +11,9 @@ from typing import Any
 from optuna.trial import TrialState
 
 from sweeper.expand import expand
+from sweeper.search import policy_for
 from sweeper.spec import parse_spec
-from sweeper.store import create_study, distributions, enqueue, open_storage
+from sweeper.store import create_study, enqueue, open_storage
 
 Outcome = Callable[[dict[str, Any], int], dict[str, Any]]
 """(reward, seed) -> {"metrics", "diagnostics", optional "state" ("fail"), "curve"}."""
@@ -22,10 +23,11 @@ def made_study(folder: Path, spec: dict[str, Any], outcome: Outcome) -> str:
     """Create the study of `spec` in `folder/s.db`, finish every trial; the storage URL."""
     url = f"sqlite:///{folder / 's.db'}"
     parsed = parse_spec(spec, "made_study")
-    study = create_study(parsed, open_storage(url))
+    policy = policy_for(parsed)
+    study = create_study(parsed, open_storage(url), policy.sampler())
     configs = expand(parsed)
     enqueue(study, configs)
-    dists = distributions(parsed)
+    dists = policy.distributions()
     for _ in configs:
         trial = study.ask(fixed_distributions=dists)
         params = dict(trial.params)

@@ -6,8 +6,9 @@ import os
 import time
 
 from sweeper.expand import expand
+from sweeper.search import policy_for
 from sweeper.spec import parse_spec
-from sweeper.store import create_study, distributions, enqueue, load_study, open_storage
+from sweeper.store import create_study, enqueue, load_study, open_storage
 
 N_CONFIGS = 400
 
@@ -35,7 +36,7 @@ def main() -> None:
     spec = parse_spec(spec_for(args.study))
     storage = open_storage(args.url)
     if args.index == 0:
-        create_study(spec, storage)
+        create_study(spec, storage, policy_for(spec).sampler())
     while True:
         try:
             study, _ = load_study(args.study, storage)
@@ -46,7 +47,7 @@ def main() -> None:
     enqueue(study, configs)
     while len(study.get_trials(deepcopy=False)) < N_CONFIGS:
         time.sleep(0.2)
-    dists = distributions(spec)
+    dists = policy_for(spec).distributions()
     for _ in range(len(configs)):
         trial = study.ask(fixed_distributions=dists)
         if "config_id" not in trial.user_attrs:

@@ -10,7 +10,7 @@ import optuna
 import pytest
 
 from sweeper.errors import StoreError
-from sweeper.store import APPLICATION_NAME, open_storage, redact
+from sweeper.storage import APPLICATION_NAME, open_storage, redact
 from tests.conftest import PG, ROOT, run_cli, write_spec
 from tests.helpers.store_worker import N_CONFIGS, value_of
 

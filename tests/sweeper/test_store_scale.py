@@ -64,7 +64,8 @@ def test_a_trial_is_claimed_once_and_finished_only_while_running(study):
 def test_only_a_stale_heartbeat_lets_another_driver_take_a_trial_over(study):
     enqueue(study, expand(study.spec))
     owner, other = Lease(study, stale_after=60), Lease(study, stale_after=1.5)
-    tid, number, _ = owner.claim()
+    claimed = owner.claim()
+    tid, number = claimed.trial_id, claimed.number
     assert other.recover() == []  # a fresh heartbeat
     time.sleep(3.2)  # SQLite's clock has whole seconds
     assert other.recover() == [number]
