@@ -3,10 +3,12 @@ results, report, video, dashboard."""
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import io
 import json
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -59,23 +61,30 @@ def _fail(exc: Exception) -> None:
     raise typer.Exit(2)
 
 
-def _progress_printer() -> driver.Progress:
-    last: dict[str, Any] = {}
+@contextlib.contextmanager
+def _sweep_progress() -> Iterator[driver.Progress]:
+    """The sweep's live progress on stderr: a bar of trials done, those running, failed and
+    pruned, and the driver's ETA (from the trials finished so far)."""
+    from rich.progress import TextColumn
 
-    def show(p: dict[str, Any]) -> None:
-        state = {k: v for k, v in p.items() if k != "eta_s"}
-        if state == last:  # a line when a trial starts or ends, not on every poll
-            return
-        last.clear()
-        last.update(state)
-        eta = f"{p['eta_s'] / 60:.1f} min" if p["eta_s"] is not None else "?"
-        console.print(
-            f"done {p['done']}  running {p['running']}  failed {p['failed']}  "
-            f"pruned {p['pruned']}  left {p['left']}  ETA {eta}",
-            highlight=False,
-        )
+    states = "running {task.fields[running]}  failed {task.fields[failed]}  pruned "
+    fields = TextColumn(states + "{task.fields[pruned]}  ETA {task.fields[eta]}")
+    with _progress_bar("trials", "done", fields) as bar:
+        task = bar.add_task("sweep", total=None, running=0, failed=0, pruned=0, eta="?")
 
-    return show
+        def show(p: dict[str, Any]) -> None:
+            eta = f"{p['eta_s'] / 60:.1f} min" if p["eta_s"] is not None else "?"
+            bar.update(
+                task,
+                completed=p["done"],
+                total=p["done"] + p["left"],
+                running=p["running"],
+                failed=p["failed"],
+                pruned=p["pruned"],
+                eta=eta,
+            )
+
+        yield show
 
 
 @app.command()
@@ -139,15 +148,10 @@ def submit(
                 soft_wrap=True,
             )
             return
-        final = driver.submit(
-            spec,
-            storage,
-            address,
-            max_parallel,
-            extend,
-            _progress_printer(),
-            stale_after=stale_after,
-        )
+        with _sweep_progress() as show:
+            final = driver.submit(
+                spec, storage, address, max_parallel, extend, show, stale_after=stale_after
+            )
     except SweeperError as exc:
         _fail(exc)
     except KeyboardInterrupt:
@@ -167,9 +171,10 @@ def resume(
     """Finish a stored study after a crash or Ctrl-C, or join the drivers running it; finished
     trials never run again, live drivers' trials are left to them."""
     try:
-        final = driver.resume(
-            study, storage, address, max_parallel, _progress_printer(), stale_after=stale_after
-        )
+        with _sweep_progress() as show:
+            final = driver.resume(
+                study, storage, address, max_parallel, show, stale_after=stale_after
+            )
     except SweeperError as exc:
         _fail(exc)
     except KeyboardInterrupt:
@@ -207,7 +212,8 @@ def autotune(
     }
     try:
         spec = parse_spec(data, "sweeper autotune")
-        driver.submit(spec, storage, address, None, False, _progress_printer())
+        with _sweep_progress() as show:
+            driver.submit(spec, storage, address, None, False, show)
         s, _ = load_study(spec.study, open_storage(storage))
     except SweeperError as exc:
         _fail(exc)
@@ -358,16 +364,12 @@ def _print_rows(rows: list[dict[str, Any]], format: str, title: str) -> None:
     Console(width=200).print(table)
 
 
-def _progress_bar(description: str) -> Any:
-    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+def _progress_bar(description: str, unit: str, *columns: Any) -> Any:
+    """A rich progress bar on stderr: description, bar, "done/total unit", `columns`."""
+    from rich.progress import BarColumn, Progress, TextColumn
 
-    return Progress(
-        TextColumn(description),
-        BarColumn(),
-        TextColumn("{task.completed}/{task.total} frames"),
-        TimeRemainingColumn(),
-        console=err,
-    )
+    done = TextColumn("{task.completed}/{task.total} " + unit)
+    return Progress(TextColumn(description), BarColumn(), done, *columns, console=err)
 
 
 @app.command()
@@ -412,7 +414,9 @@ def video(
             n = sum(counts(s).values())
             raise SweeperError(f"study {study!r} has no trial {trial} (trials 0-{n - 1})")
         policy = Policy(spec, found)
-        with _progress_bar(f"filming trial {trial}") as bar:
+        from rich.progress import TimeRemainingColumn
+
+        with _progress_bar(f"filming trial {trial}", "frames", TimeRemainingColumn()) as bar:
             task = bar.add_task("video", total=None)
             n = record(
                 policy,

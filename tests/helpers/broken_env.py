@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import Any
 
 from envs.rewards import RewardConfig
-from envs.tasks.pointing import PointingEnv
+from envs.tasks.pointing import PointingEnv, PointingSim
 
 
 class IgnoresBonusWeightEnv(PointingEnv):
@@ -16,15 +17,22 @@ class IgnoresBonusWeightEnv(PointingEnv):
         super().__init__(reward=replace(reward or RewardConfig(), bonus_weight=1.0), **kwargs)
 
 
-class CrashesWithBigBonusEnv(PointingEnv):
+class CrashesWithBigBonusSim(PointingSim):
     """Kills its own process (as a segfaulting simulator would) whenever the bonus weight is
     above 1, every time it is tried; other rewards train normally."""
 
-    def __init__(self, reward: RewardConfig | None = None, crash_log: str = "", **kwargs):
-        super().__init__(reward=reward, **kwargs)
+    def __init__(self, *args: Any, crash_log: str = "", **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
         if self.reward_config.bonus_weight > 1:
             import os
 
             with open(crash_log, "a") as log:
                 log.write(f"{os.getpid()}\n")
             os._exit(1)
+
+
+class CrashesWithBigBonusEnv(PointingEnv):
+    """Pointing on `CrashesWithBigBonusSim` (its option `crash_log` names the file that counts
+    the crashes)."""
+
+    task_class = CrashesWithBigBonusSim
