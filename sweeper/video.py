@@ -32,7 +32,14 @@ class Policy:
             )
         path = trial.user_attrs.get("artifacts", {}).get("model", "")
         try:
+            if not path:
+                raise FileNotFoundError("no path recorded")
             model = io.BytesIO(read_bytes(path))
+        except FileNotFoundError:
+            raise SweeperError(
+                f"trial {trial.number}: trained model {path!r} is missing (deleted, or the "
+                "trial's artifacts live elsewhere: give the study's artifacts location)"
+            ) from None
         except (OSError, ValueError) as exc:
             raise SweeperError(
                 f"trial {trial.number}: trained model {path!r} cannot be read ({exc}); artifacts "
