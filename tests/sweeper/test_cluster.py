@@ -64,6 +64,18 @@ def trials(db, study):
     return optuna.load_study(study_name=study, storage=open_storage(f"sqlite:///{db}")).trials
 
 
+def start_driver(cmd):
+    """A `sweeper` command in the background, its output captured."""
+    return subprocess.Popen(
+        [*SWEEPER, *map(str, cmd)],
+        cwd=ROOT,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+
 def node_ids(ts):
     return {re.search(r"\((\w+)\)", t.user_attrs["node"]).group(1) for t in ts}
 
@@ -99,14 +111,7 @@ def test_killing_the_second_node_mid_trial_still_completes(tmp_path, head, secon
     db = tmp_path / "kill.db"
     path = write_spec(tmp_path, study="kill", seeds=1, steps=12288, checkpoint=2048)
     cmd = ("submit", path, "--address", head["address"], "--storage", f"sqlite:///{db}")
-    driver = subprocess.Popen(
-        [*SWEEPER, *map(str, cmd)],
-        cwd=ROOT,
-        env={**os.environ, "PYTHONPATH": str(ROOT)},
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
+    driver = start_driver(cmd)
     # wait until both nodes train and both running trials wrote a checkpoint, then kill the
     # second node's raylet
     runs = tmp_path / "runs" / "kill"
@@ -139,14 +144,7 @@ def test_with_s3_artifacts_a_killed_node_s_trial_continues_on_the_other_node(
     path = write_spec(tmp_path, study="s3kill", steps=6144, checkpoint=2048, artifacts=runs)
     path.write_text(path.read_text().replace("distance_weight: [0, 1]", "distance_weight: [1]"))
     cmd = ("submit", path, "--address", head["address"], "--storage", f"sqlite:///{db}")
-    driver = subprocess.Popen(
-        [*SWEEPER, *map(str, cmd)],
-        cwd=ROOT,
-        env={**os.environ, "PYTHONPATH": str(ROOT)},
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
+    driver = start_driver(cmd)
     # both trials (one per node) running with a checkpoint in the bucket: kill the second node
     s3 = fsspec.filesystem("s3", skip_instance_cache=True)
     stored = f"{runs.removeprefix('s3://')}/s3kill/*/checkpoint.zip"
