@@ -1,11 +1,15 @@
-"""Calibrate a model's effort coefficients to the paper's (see `envs/calibration.py`).
+"""Calibrate a model's effort coefficients to the paper's break weights (`envs/calibration.py`).
 
-    python benchmarks/calibrate_effort.py --model arm [--policy ZIP] [--json]
+    python benchmarks/calibrate_effort.py [--model arm] [--efforts dc,jac,ctc,ejk]
+        [--steps 500000] [--seed 0] [--workers 2] [--json]
 
-Without `--policy` it first trains PPO on pointing (bonus 8 + exponential distance 1) until 5
-deterministic episodes reach >= 90% success. It prints the model's effort parts and the
-coefficients to give the model (`ArmModel.effort`); with `--model mobl26` the parts are the
-reference (`MOBL26_PARTS`) and the coefficients the authors'.
+For each effort model: PPO trainings on pointing (bonus 8 + exponential distance 1 + the effort
+term under the model's coefficients now) at weights that `envs.calibration.next_weight` picks,
+starting at the paper's break weight, until a working and a failing weight lie a factor 2 apart.
+Finished trainings are kept in `benchmarks/results/calibrate_effort_runs.json` and reused when
+the script is started again. Prints, and merges into `benchmarks/results/calibrate_effort.json`,
+one line per model: the success per weight, the break weights, and the coefficients to give
+the model (`ArmModel.effort`) so that its break weights become the paper's.
 """
 
 from __future__ import annotations
@@ -13,67 +17,94 @@ from __future__ import annotations
 import argparse
 import json
 import os
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
-TARGET = 0.9
+from effort_sensitivity import (  # noqa: E402
+    RESULTS,
+    coefficients_in_use,
+    run_one,
+    store,
+    stored_runs,
+)
+
+from envs.calibration import PAPER_BREAK_WEIGHT, break_weight, calibrate, next_weight  # noqa: E402
+
+TASK = "pointing"
+RUNS = RESULTS / "calibrate_effort_runs.json"
 
 
-def train_pointing(model: str, budget: int, seed: int):
-    """A PPO pointing policy with >= 90% success (or the budget's last one)."""
-    import torch
-    from stable_baselines3 import PPO
-
-    import envs
-    from envs.calibration import CALIBRATION_REWARD
-    from envs.evaluation import evaluate
-    from envs.vector import BatchedVecEnv
-    from sweeper.trial import ppo_defaults
-
-    torch.set_num_threads(1)
-    venv = BatchedVecEnv("pointing", 16, model=model, reward=CALIBRATION_REWARD, seed=seed)
-    policy = PPO("MlpPolicy", venv, seed=seed, verbose=0, **ppo_defaults(model))
-    env = envs.make("pointing", model=model, reward=CALIBRATION_REWARD)
-    while policy.num_timesteps < budget:
-        policy.learn(50_000, reset_num_timesteps=False)
-        success = evaluate(policy, env, 5, 12345)["metrics"]["success_rate"]
-        print(f"# {policy.num_timesteps} steps: success {success:.2f}", flush=True)
-        if success >= TARGET:
-            break
-    return policy
+def successes(runs: list[dict], model: str, effort: str, seed: int, steps: int,
+              coefficients: dict) -> dict[float, float]:
+    """weight -> success of the kept trainings of this search."""
+    return {
+        float(r["weight"]): r["success"]
+        for r in runs
+        if (r["model"], r["effort"], r["seed"], r["steps"]) == (model, effort, seed, steps)
+        and r["coefficients"] == coefficients
+    }
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--model", default="arm")
-    parser.add_argument("--policy", help="a PPO zip trained on pointing on this model")
-    parser.add_argument("--budget", type=int, default=5_000_000)
+    parser.add_argument("--efforts", default="dc,jac,ctc,ejk")
+    parser.add_argument("--steps", type=int, default=500_000)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
-    from stable_baselines3 import PPO
+    from envs.models import BUILTIN
+    from envs.rewards import AUTHORS_EFFORT
 
-    import envs
-    from envs.calibration import CALIBRATION_REWARD, calibrate, effort_parts
-
-    if args.policy:
-        policy = PPO.load(args.policy, device="cpu")
-    else:
-        policy = train_pointing(args.model, args.budget, args.seed)
-    env = envs.make("pointing", model=args.model, reward=CALIBRATION_REWARD)
-    parts = effort_parts(env, policy)
-    out = {
+    efforts = args.efforts.split(",")
+    in_use = {e: coefficients_in_use(args.model, e) for e in efforts}
+    table = {e: successes(stored_runs(RUNS), args.model, e, args.seed, args.steps, in_use[e])
+             for e in efforts}
+    running: dict = {}
+    with ProcessPoolExecutor(args.workers) as pool:
+        while True:
+            for effort in efforts:  # one training in flight per effort model
+                if effort in running.values():
+                    continue
+                weight = next_weight(table[effort], PAPER_BREAK_WEIGHT[effort])
+                if weight is not None and len(running) < args.workers:
+                    job = (args.model, TASK, effort, round(weight, 4), args.seed, args.steps)
+                    running[pool.submit(run_one, *job)] = effort
+            if not running:
+                break
+            finished, _ = wait(running, return_when=FIRST_COMPLETED)
+            for future in finished:
+                run = future.result()
+                store(run, RUNS)
+                table[running.pop(future)][float(run["weight"])] = run["success"]
+                print(f"# {run['effort']} weight {run['weight']:g}: success {run['success']:.2f}",
+                      flush=True)
+    breaks = {e: break_weight(table[e]) for e in efforts}
+    base = BUILTIN[args.model]().effort or AUTHORS_EFFORT
+    line = {
         "model": args.model,
-        "parts": {k: float(f"{v:.4g}") for k, v in parts.items()},
-        "coefficients": {k: float(f"{v:.4g}") for k, v in calibrate(parts).to_dict().items()},
+        "task": TASK,
+        "steps": args.steps,
+        "seed": args.seed,
+        "success": {e: {f"{w:g}": s for w, s in sorted(table[e].items())} for e in efforts},
+        "break_weight": {e: round(b, 3) for e, b in breaks.items()},
+        "paper_break_weight": {e: round(PAPER_BREAK_WEIGHT[e], 3) for e in efforts},
+        "coefficients_used": base.to_dict(),
+        "coefficients": {k: float(f"{v:.4g}") for k, v in calibrate(base, breaks).to_dict().items()},
     }
+    path = RESULTS / "calibrate_effort.json"
+    lines = path.read_text().splitlines() if path.exists() else []
+    lines = [x for x in lines if json.loads(x)["model"] != args.model] + [json.dumps(line)]
+    path.write_text("\n".join(lines) + "\n")
     if args.json:
-        print(json.dumps(out))
+        print(json.dumps(line))
         return
-    for key in ("parts", "coefficients"):
-        print(key)
-        for name, value in out[key].items():
-            print(f"  {name:12} {value:.4g}")
+    for effort in efforts:
+        print(f"{effort}: break weight {breaks[effort]:.3g} (paper {PAPER_BREAK_WEIGHT[effort]:.3g})")
+    for name, value in line["coefficients"].items():
+        print(f"  {name:12} {value:.4g}")
 
 
 if __name__ == "__main__":

@@ -24,12 +24,16 @@ from pathlib import Path
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
+from envs.calibration import COEFFICIENTS  # noqa: E402
+
 RESULTS = Path(__file__).resolve().parent / "results"
 RUNS = RESULTS / "effort_sensitivity_runs.json"
 TASK = "choice_reaction"
 
 
-def run_one(model: str, effort: str, weight: float, seed: int, steps: int) -> dict:
+def run_one(model: str, task: str, effort: str, weight: float, seed: int, steps: int) -> dict:
+    """Train PPO on `task` with bonus 8 + exponential distance 1 + the effort term and evaluate
+    it as the paper does; the run's record."""
     import torch
     from stable_baselines3 import PPO
 
@@ -43,13 +47,17 @@ def run_one(model: str, effort: str, weight: float, seed: int, steps: int) -> di
     reward = RewardConfig(
         bonus_weight=8.0, distance_weight=1.0, effort_model=effort, effort_weight=weight
     )
-    venv = BatchedVecEnv(TASK, 16, model=model, reward=reward, seed=seed * 1000)
+    venv = BatchedVecEnv(task, 16, model=model, reward=reward, seed=seed * 1000)
     policy = PPO("MlpPolicy", venv, seed=seed, verbose=0, **ppo_defaults(model))
     policy.learn(steps)
-    result = evaluate(policy, envs.make(TASK, model=model, reward=reward), 5, 12345)
+    env = envs.make(task, model=model, reward=reward)
+    result = evaluate(policy, env, 5, 12345)
+    coefficients = env.unwrapped.sim.effort.coefficients
     return {
         "model": model,
+        "task": task,
         "effort": effort,
+        "coefficients": {n: getattr(coefficients, n) for n in COEFFICIENTS[effort]},
         "weight": weight,
         "seed": seed,
         "steps": steps,
@@ -58,30 +66,48 @@ def run_one(model: str, effort: str, weight: float, seed: int, steps: int) -> di
     }
 
 
+JOB_FIELDS = ("model", "task", "effort", "weight", "seed", "steps")
+
+
 def key(run: dict) -> tuple:
-    return (run["model"], run["effort"], float(run["weight"]), run["seed"], run["steps"])
+    """A run's identity: a run under other coefficients is another run."""
+    coefficients = tuple(sorted(run["coefficients"].items()))
+    return (run["model"], run["task"], run["effort"], float(run["weight"]), run["seed"],
+            run["steps"], coefficients)
 
 
-def stored_runs() -> list[dict]:
-    return json.loads(RUNS.read_text()) if RUNS.exists() else []
+def coefficients_in_use(model: str, effort: str) -> dict[str, float]:
+    """The c_i a training of `effort` on `model` applies now."""
+    from envs.models import BUILTIN
+    from envs.rewards import AUTHORS_EFFORT
+
+    c = BUILTIN[model]().effort or AUTHORS_EFFORT
+    return {n: getattr(c, n) for n in COEFFICIENTS[effort]}
 
 
-def store(run: dict) -> None:
+def stored_runs(path: Path = RUNS) -> list[dict]:
+    return json.loads(path.read_text()) if path.exists() else []
+
+
+def store(run: dict, path: Path = RUNS) -> None:
     """Add a finished run to the kept runs (under a lock: several invocations may run)."""
-    RESULTS.mkdir(parents=True, exist_ok=True)
-    with open(RUNS.with_suffix(".lock"), "w") as lock:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path.with_suffix(".lock"), "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
-        runs = [r for r in stored_runs() if key(r) != key(run)] + [run]
-        tmp = RUNS.with_suffix(".tmp")
+        runs = [r for r in stored_runs(path) if key(r) != key(run)] + [run]
+        tmp = path.with_suffix(".tmp")
         tmp.write_text(json.dumps(runs, indent=0) + "\n")
-        os.replace(tmp, RUNS)
+        os.replace(tmp, path)
 
 
 def summary(model: str, runs: list[dict], steps: int) -> dict:
     """The benchmark's line for one model: mean success per effort model and weight."""
     by_cell: dict[str, dict[str, list[float]]] = {}
+    in_use = {e: coefficients_in_use(model, e) for e in COEFFICIENTS}
     for r in runs:
-        if r["model"] == model and r["steps"] == steps:
+        if (r["model"], r["task"], r["steps"]) == (model, TASK, steps) and r[
+            "coefficients"
+        ] == in_use[r["effort"]]:
             cell = by_cell.setdefault(r["effort"], {}).setdefault(f"{r['weight']:g}", [])
             cell.append(r["success"])
     return {
@@ -106,13 +132,16 @@ def main() -> None:
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
     done = {key(r) for r in stored_runs()}
+    efforts = args.efforts.split(",")
+    in_use = {e: coefficients_in_use(args.model, e) for e in efforts}
     jobs = [  # seed by seed: a first seed of every cell before the second
-        (args.model, effort, float(weight), seed, args.steps)
+        (args.model, TASK, effort, float(weight), seed, args.steps)
         for seed in range(args.seeds)
-        for effort in args.efforts.split(",")
+        for effort in efforts
         for weight in args.weights.split(",")
     ]
-    todo = [job for job in jobs if job not in done]
+    todo = [job for job in jobs if key(dict(zip(JOB_FIELDS, job), coefficients=in_use[job[2]]))
+            not in done]
     print(f"# {len(jobs) - len(todo)} of {len(jobs)} runs kept from earlier", flush=True)
     with ProcessPoolExecutor(args.workers) as pool:
         for future in as_completed([pool.submit(run_one, *job) for job in todo]):

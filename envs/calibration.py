@@ -1,100 +1,94 @@
 """Effort coefficients per arm model: a weight means on every model what it meant in the paper.
 
-The paper's authors chose the effort models' coefficients c_i for their MoBL-class arm. On a
-lighter arm with other muscles the same c_i weigh effort differently against distance and
-bonus (joint accelerations and torques differ by an order of magnitude), so the paper's
-weights, and its guidelines' steps, would mean something else.
+The paper's authors chose the effort models' coefficients c_i for their MoBL-class arm, and its
+findings say which effort weights still let a user model do the task there: on choice reaction
+(bonus 8, exponential distance 1) DC works at every weight tested up to 20, JAC and CTC work up
+to 2 and fail above, EJK works up to 10 and fails at 20. With the same c_i the compact arm
+froze at DC 10 and CTC 0.5.
 
-The procedure: a pointing policy that succeeds (bonus 8 + exponential distance 1, no effort) is
-rolled out on the model, and each raw part an effort coefficient multiplies (||u||^2,
-||qacc||^2, ||change of torque||^2, and EJK's energy, jerk and work) is averaged per step and
-divided by the mean task reward per step (|bonus term| + |distance term|). A model's c_i is
-the authors' c_i times the reference's part over the model's: its effort then stands to its
-task reward as on the reference, MoBL-26 with the authors' values.
-`benchmarks/calibrate_effort.py --model M` runs it (training the policy if none is given).
+A weight and its coefficients enter the reward only as their product, so scaling one effort
+model's c_i by k moves the weight at which a model stops succeeding (its break weight) by 1/k.
+The procedure: measure the model's break weight for each effort model with short PPO trainings
+on pointing (`next_weight` picks the weights, doubling or halving from the paper's break weight
+until success crosses 50%; `break_weight` is the geometric mean of the last weight that worked
+and the first that failed) and scale the model's c_i by break weight / the paper's
+(`calibrate`). Pointing calibrates; choice reaction, the paper's sensitivity task, is left to
+check the result (`benchmarks/effort_sensitivity.py`).
+`benchmarks/calibrate_effort.py --model M` runs it.
+
+Matching effort parts instead (c_i scaled so that ||u||^2, ||qacc||^2, ... of a reaching
+movement stand to its task reward as on MoBL-26) did not reproduce the paper: the parts of a
+policy trained without effort depend on how it happens to co-contract (4-12x between two
+policies of one model), and the policy-independent references measured (the least ||u||^2 to
+hold a pose, the parts of PPO's initial exploration) are alike on both arms, while the break
+weights are not.
 """
 
 from __future__ import annotations
 
-from typing import Any
+import math
+from dataclasses import replace
 
-import numpy as np
+from envs.rewards import EffortCoefficients
 
-from envs.rewards import AUTHORS_EFFORT, EffortCoefficients, RewardConfig, ejk_parts
-
-PARTS = ("u2", "qacc2", "dtau2", "energy", "jerk", "work")
-COEFFICIENT_PART = {
-    "dc_u": "u2",
-    "jac_u": "u2",
-    "jac_qacc": "qacc2",
-    "ctc_u": "u2",
-    "ctc_dtau": "dtau2",
-    "ejk_energy": "energy",
-    "ejk_jerk": "jerk",
-    "ejk_work": "work",
+# the break weights of the paper's choice reaction sensitivity (weights tested: 0.05 ... 20):
+# between the last weight that worked and the first that failed; DC never failed up to 20, so
+# one doubling above that is taken
+PAPER_BREAK_WEIGHT = {"dc": 40.0, "jac": math.sqrt(2 * 5), "ctc": math.sqrt(2 * 5),
+                      "ejk": math.sqrt(10 * 20)}
+BREAK_SUCCESS = 0.5  # a training that ends below this success rate has failed
+COEFFICIENTS = {  # the c_i each effort model applies
+    "dc": ("dc_u",),
+    "jac": ("jac_u", "jac_qacc"),
+    "ctc": ("ctc_u", "ctc_dtau"),
+    "ejk": ("ejk_energy", "ejk_jerk", "ejk_work"),
 }
-CALIBRATION_REWARD = RewardConfig(bonus_weight=8.0, distance_kind="exponential")
-
-# effort_parts of MoBL-26 (`mobl26`) under a pointing policy with 90% success (seed 1 of
-# learn_core_tasks.py --model mobl26 at 819k steps), measured by
-# `benchmarks/calibrate_effort.py --model mobl26`: the reference every model is calibrated to.
-# The parts depend on the policy (one at 36% success gave u2 11.9, qacc2 831): a policy
-# trained without effort co-contracts as it happens to.
-MOBL26_PARTS = {
-    "u2": 3.129,
-    "qacc2": 9929.0,
-    "dtau2": 2209.0,
-    "energy": 0.324,
-    "jerk": 0.4212,
-    "work": 0.4811,
-}
+MAX_DOUBLINGS = 8  # 256x either way: a model that still does not cross is reported
 
 
-def effort_parts(env: Any, policy: Any, episodes: int = 5, seed: int = 12345) -> dict[str, float]:
-    """Each effort part's mean per step over the policy's episodes (deterministic), divided by
-    the mean task reward per step. `env` is a pointing env with CALIBRATION_REWARD, `policy`
-    anything with SB3's `predict(obs, deterministic=True)`."""
-    sim = env.unwrapped.sim
-    work_dofs = sim.effort.work_dofs
-    sums = dict.fromkeys(PARTS, 0.0)
-    task, steps = 0.0, 0
-    for episode in range(episodes):
-        obs, _ = env.reset(seed=seed + episode)
-        prev_qacc, prev_tau = sim.qacc.copy(), sim.tau.copy()
-        done = False
-        while not done:
-            action, _ = policy.predict(obs, deterministic=True)
-            obs, _, terminated, truncated, info = env.step(action)
-            u = sim.ctrl[:, sim.muscle_ctrl]
-            dtau = sim.tau - prev_tau
-            energy, jerk, work = ejk_parts(
-                u, sim.qacc, prev_qacc, sim.qvel, sim.tau, sim.dt, work_dofs
-            )
-            values = (np.sum(u * u), np.sum(sim.qacc**2), np.sum(dtau * dtau), energy, jerk, work)
-            for name, value in zip(PARTS, values):
-                sums[name] += float(np.sum(value))
-            terms = info["reward_terms"]
-            task += abs(terms["bonus"]) + abs(terms["distance"])
-            prev_qacc, prev_tau = sim.qacc.copy(), sim.tau.copy()
-            steps += 1
-            done = terminated or truncated
-    task_per_step = task / steps
-    return {name: total / steps / task_per_step for name, total in sums.items()}
+def _sides(success: dict[float, float]) -> tuple[float | None, float | None]:
+    """The largest weight that worked below every weight that failed, and the smallest failing."""
+    failed = [w for w, s in success.items() if s < BREAK_SUCCESS]
+    first_fail = min(failed) if failed else None
+    worked = [w for w, s in success.items() if s >= BREAK_SUCCESS
+              and (first_fail is None or w < first_fail)]
+    return (max(worked) if worked else None), first_fail
+
+
+def next_weight(success: dict[float, float], start: float) -> float | None:
+    """The next effort weight to train given the success rates so far (weight -> success), or
+    None once a working and a failing weight lie a factor 2 apart."""
+    if not success:
+        return start
+    worked, failed = _sides(success)
+    if worked is not None and failed is not None:
+        return None if failed <= 2 * worked * (1 + 1e-9) else math.sqrt(worked * failed)
+    tried = sorted(success)
+    if failed is None:  # everything worked: go up
+        if tried[-1] >= start * 2**MAX_DOUBLINGS:
+            raise ValueError(f"success at every weight up to {tried[-1]:g}: no break found")
+        return tried[-1] * 2
+    if tried[0] <= start / 2**MAX_DOUBLINGS:
+        raise ValueError(f"failure at every weight down to {tried[0]:g}: no break found")
+    return tried[0] / 2
+
+
+def break_weight(success: dict[float, float]) -> float:
+    """The geometric mean of the last working and the first failing weight."""
+    worked, failed = _sides(success)
+    if worked is None or failed is None:
+        raise ValueError(f"no working and failing weight among {success}: train more weights")
+    return math.sqrt(worked * failed)
 
 
 def calibrate(
-    parts: dict[str, float],
-    reference_parts: dict[str, float] = MOBL26_PARTS,
-    reference: EffortCoefficients = AUTHORS_EFFORT,
+    coefficients: EffortCoefficients, break_weights: dict[str, float]
 ) -> EffortCoefficients:
-    """A model's coefficients from its `effort_parts`: each of the reference's c_i times the
-    reference's part over the model's."""
-    for name in PARTS:
-        if not parts[name] > 0:
-            raise ValueError(f"effort part {name!r} is {parts[name]}: the policy did not move")
-    return EffortCoefficients(
-        **{
-            name: getattr(reference, name) * reference_parts[part] / parts[part]
-            for name, part in COEFFICIENT_PART.items()
-        }
-    )
+    """The coefficients under which each measured break weight becomes the paper's: every c_i
+    of an effort model times its break weight (measured with `coefficients`) over the paper's."""
+    changes = {}
+    for model, measured in break_weights.items():
+        factor = measured / PAPER_BREAK_WEIGHT[model]
+        for name in COEFFICIENTS[model]:
+            changes[name] = getattr(coefficients, name) * factor
+    return replace(coefficients, **changes)

@@ -23,7 +23,7 @@ HERE = Path(__file__).parent
 
 # the compact arm's effort coefficients from `benchmarks/calibrate_effort.py --model arm` (a
 # pointing policy at 94% success; its parts: u2 6.29, qacc2 23,728, dtau2 3,475, energy 0.742,
-# jerk 0.766, work 1.063 against MoBL-26's in envs.calibration.MOBL26_PARTS)
+# jerk 0.766, work 1.063 against MoBL-26's: the parts-matching procedure of session 10)
 ARM_EFFORT = EffortCoefficients(
     dc_u=0.07344,
     jac_u=0.009845,

@@ -1,55 +1,80 @@
-"""The effort calibration procedure (envs/calibration.py) on the compact arm."""
+"""The effort calibration procedure (envs/calibration.py)."""
 
 import dataclasses
+import math
 
 import numpy as np
 import pytest
 
 import envs
-from envs.calibration import CALIBRATION_REWARD, PARTS, calibrate, effort_parts
+from envs.calibration import (
+    COEFFICIENTS,
+    PAPER_BREAK_WEIGHT,
+    break_weight,
+    calibrate,
+    next_weight,
+)
 from envs.models import ARM_EFFORT
 from envs.rewards import AUTHORS_EFFORT
 
 
-class Constant:
-    """A policy holding every muscle at one excitation."""
-
-    def __init__(self, level: float) -> None:
-        self.level = level
-
-    def predict(self, obs, deterministic=True):
-        return np.full(10, self.level, dtype=np.float32), None
+def search(works_below: float, start: float) -> dict[float, float]:
+    """The weights next_weight trains for a model that succeeds below `works_below`."""
+    success: dict[float, float] = {}
+    while (weight := next_weight(success, start)) is not None:
+        success[weight] = 1.0 if weight < works_below else 0.0
+    return success
 
 
-def parts_of(level: float) -> dict[str, float]:
-    env = envs.make("pointing", reward=CALIBRATION_REWARD)
-    return effort_parts(env, Constant(level), episodes=1)
+@pytest.mark.parametrize("works_below", [0.3, 3.0, 50.0])
+def test_the_search_brackets_the_break_within_a_factor_two(works_below):
+    success = search(works_below, start=3.0)
+    worked = max(w for w, s in success.items() if s >= 0.5)
+    failed = min(w for w, s in success.items() if s < 0.5)
+    assert worked < works_below <= failed <= 2 * worked * 1.000001
+    assert break_weight(success) == pytest.approx(math.sqrt(worked * failed))
+    assert len(success) <= 6
 
 
-def test_parts_follow_the_excitations():
-    low, high = parts_of(0.1), parts_of(0.3)
-    assert set(low) == set(PARTS) and all(v > 0 for v in low.values())
-    assert high["u2"] / high["energy"] > 2.5 * low["u2"] / low["energy"]  # ||u||^2 vs mean u
+def test_a_failure_below_a_success_counts_first():
+    # noisy trainings: 4 fails, 8 works; the break lies below the first failure
+    assert break_weight({1.0: 1.0, 2.0: 0.9, 4.0: 0.0, 8.0: 0.6}) == pytest.approx(math.sqrt(8))
 
 
-def test_a_model_calibrated_to_itself_keeps_the_reference_coefficients():
-    parts = parts_of(0.2)
-    calibrated = calibrate(parts, reference_parts=parts)
-    for name, value in calibrated.to_dict().items():
-        assert value == pytest.approx(getattr(AUTHORS_EFFORT, name))
+def test_no_break_without_both_sides():
+    with pytest.raises(ValueError, match="train more weights"):
+        break_weight({1.0: 1.0, 2.0: 1.0})
+    with pytest.raises(ValueError, match="no break found"):
+        search(works_below=1e-6, start=1.0)
 
 
-def test_twice_the_effort_part_halves_its_coefficient():
-    parts = parts_of(0.2)
-    doubled = {**parts, "qacc2": 2 * parts["qacc2"]}
-    calibrated = calibrate(doubled, reference_parts=parts)
-    assert calibrated.jac_qacc == pytest.approx(AUTHORS_EFFORT.jac_qacc / 2)
-    assert calibrated.jac_u == pytest.approx(AUTHORS_EFFORT.jac_u)
+def test_calibration_moves_the_break_weight_to_the_paper_s():
+    measured = {"dc": 4.0, "ctc": PAPER_BREAK_WEIGHT["ctc"] / 10}
+    calibrated = calibrate(AUTHORS_EFFORT, measured)
+    assert calibrated.dc_u == pytest.approx(AUTHORS_EFFORT.dc_u * 4.0 / PAPER_BREAK_WEIGHT["dc"])
+    for name in COEFFICIENTS["ctc"]:  # every c_i of the model, by one factor
+        assert getattr(calibrated, name) == pytest.approx(getattr(AUTHORS_EFFORT, name) / 10)
+    assert calibrated.jac_qacc == AUTHORS_EFFORT.jac_qacc  # not measured: unchanged
 
 
-def test_a_policy_that_does_not_move_cannot_be_calibrated():
-    with pytest.raises(ValueError, match="did not move"):
-        calibrate(parts_of(0.0))
+@pytest.mark.parametrize("effort", ["dc", "jac", "ctc", "ejk"])
+def test_scaling_the_coefficients_equals_scaling_the_weight(effort):
+    """The premise of the procedure: the effort term is weight x coefficients, so k c at w / k
+    rewards exactly as c at w."""
+    k = 4.0
+    scaled = calibrate(ARM_EFFORT, {effort: k * PAPER_BREAK_WEIGHT[effort]})
+    rewards = []
+    for coefficients, weight in ((ARM_EFFORT, 2.0), (scaled, 2.0 / k)):
+        arm = envs.models.BUILTIN["arm"]()
+        arm.effort = coefficients
+        env = envs.make("pointing", model=arm, reward={"effort_model": effort,
+                                                      "effort_weight": weight})
+        env.reset(seed=3)
+        rng = np.random.default_rng(0)
+        rewards.append([env.step(rng.uniform(0, 1, 10))[4]["reward_terms"]["effort"]
+                        for _ in range(20)])
+    assert np.allclose(rewards[0], rewards[1], rtol=1e-9)
+    assert np.abs(rewards[0]).max() > 0
 
 
 def test_envs_apply_their_model_s_coefficients():
