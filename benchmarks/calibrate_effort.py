@@ -83,6 +83,7 @@ def main() -> None:
                       flush=True)
     breaks = {e: break_weight(table[e]) for e in efforts}
     base = BUILTIN[args.model]().effort or AUTHORS_EFFORT
+    calibrated = calibrate(base, breaks).to_dict()
     line = {
         "model": args.model,
         "task": TASK,
@@ -92,7 +93,7 @@ def main() -> None:
         "break_weight": {e: round(b, 3) for e, b in breaks.items()},
         "paper_break_weight": {e: round(PAPER_BREAK_WEIGHT[e], 3) for e in efforts},
         "coefficients_used": base.to_dict(),
-        "coefficients": {k: float(f"{v:.4g}") for k, v in calibrate(base, breaks).to_dict().items()},
+        "coefficients": {k: float(f"{v:.4g}") for k, v in calibrated.items()},
     }
     path = RESULTS / "calibrate_effort.json"
     lines = path.read_text().splitlines() if path.exists() else []
@@ -102,7 +103,8 @@ def main() -> None:
         print(json.dumps(line))
         return
     for effort in efforts:
-        print(f"{effort}: break weight {breaks[effort]:.3g} (paper {PAPER_BREAK_WEIGHT[effort]:.3g})")
+        paper = PAPER_BREAK_WEIGHT[effort]
+        print(f"{effort}: break weight {breaks[effort]:.3g} (paper {paper:.3g})")
     for name, value in line["coefficients"].items():
         print(f"  {name:12} {value:.4g}")
 
