@@ -282,9 +282,18 @@ class TrialRunner:
         torch.set_num_threads(1)
         write_atomic(self.dir / "worker.pid", str(os.getpid()))
         t0, c0 = time.time(), time.process_time()
+        venv = make_vec_env(self.spec, self.reward, self.seed)
+        self.eval_env = make_env(self.spec, self.reward, evaluation=True)
+        model = self._model(venv)
+        self._start_attempt()
+        self._train(model)
+        final = self._final_evaluation(model)
+        return self._result(model, final, t0, c0)
+
+    def _model(self, venv: VecEnv) -> Any:
+        """The model to train: the stored checkpoint's (with the learning curve so far), or a
+        new one with the algorithm's defaults for the model and the spec's hyperparameters."""
         spec = self.spec
-        venv = make_vec_env(spec, self.reward, self.seed)
-        self.eval_env = make_env(spec, self.reward, evaluation=True)
         algorithm = ALGORITHMS[spec.train.algorithm]
         checkpoint = self.dir / CHECKPOINT
         model = self._load_checkpoint(algorithm, venv) if checkpoint.exists() else None
@@ -292,23 +301,29 @@ class TrialRunner:
             self.start_steps = model.num_timesteps
             if (self.dir / CURVE).exists():
                 self.curve = json.loads((self.dir / CURVE).read_text())
-        else:
-            kwargs = ppo_defaults(spec.model) if spec.train.algorithm == "PPO" else {}
-            kwargs.update(spec.train.hyperparameters)
-            model = algorithm(
-                "MlpPolicy",
-                venv,
-                seed=self.seed,
-                device=spec.train.device,
-                tensorboard_log=str(self.dir / TENSORBOARD),
-                verbose=0,
-                **kwargs,
-            )
+            return model
+        kwargs = ppo_defaults(spec.model) if spec.train.algorithm == "PPO" else {}
+        kwargs.update(spec.train.hyperparameters)
+        return algorithm(
+            "MlpPolicy",
+            venv,
+            seed=self.seed,
+            device=spec.train.device,
+            tensorboard_log=str(self.dir / TENSORBOARD),
+            verbose=0,
+            **kwargs,
+        )
+
+    def _start_attempt(self) -> None:
+        """Add this run of the trial to `attempts.json`, starting where the checkpoint is."""
         if (self.dir / ATTEMPTS).exists():
             self.attempts = json.loads((self.dir / ATTEMPTS).read_text())
         self.attempts.append([self.start_steps, self.start_steps])
         self.note_progress(self.start_steps)
-        remaining = spec.train.total_timesteps - self.start_steps
+
+    def _train(self, model: Any) -> None:
+        """Train the steps left to `total_timesteps`; NaN in the policy fails the trial."""
+        remaining = self.spec.train.total_timesteps - self.start_steps
         try:
             if remaining > 0:
                 model.learn(
@@ -321,23 +336,28 @@ class TrialRunner:
             if "nan" in str(exc).lower():
                 raise TrialFailed(f"training diverged: NaN in the policy ({exc})") from exc
             raise
+
+    def _final_evaluation(self, model: Any) -> dict[str, Any]:
+        """Store the final model and checkpoint, evaluate with the paper's protocol, check the
+        applied weights and store the evaluation's episodes."""
         model.save(self.dir / FINAL_MODEL)
         self.files.push(FINAL_MODEL)
         self.save_checkpoint(model)
+        evaluation = self.spec.evaluation
         final = evaluate_trial(
-            model,
-            self.eval_env,
-            spec.evaluation.episodes,
-            spec.evaluation.seed,
-            spec.evaluation.deterministic,
+            model, self.eval_env, evaluation.episodes, evaluation.seed, evaluation.deterministic
         )
         check_weights(final["applied_weights"], self.reward, "the evaluation env")
         self._write(EVALUATION, json.dumps(final["episodes"], default=float))
-        objective = final["metrics"].get(spec.objective_metric)
+        return final
+
+    def _result(self, model: Any, final: dict[str, Any], t0: float, c0: float) -> dict[str, Any]:
+        """The trial's result record (`t0`, `c0`: wall and CPU clocks at its start)."""
+        objective = final["metrics"].get(self.spec.objective_metric)
         if objective is None:
             raise TrialFailed(
-                f"objective {spec.objective_metric!r} is not among the env's episode metrics "
-                f"({', '.join(final['metrics'])})"
+                f"objective {self.spec.objective_metric!r} is not among the env's episode "
+                f"metrics ({', '.join(final['metrics'])})"
             )
         return {
             "objective": float(objective),

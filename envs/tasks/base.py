@@ -1,9 +1,10 @@
 """The shared core of every task: n simulations of one task stepped together on `mujoco.batch`.
 
 `TaskSim` owns the control loop (20 Hz, muscle excitations as actions), the proprioceptive
-observation, reward composition (eq. 1 of the paper), trial bookkeeping and the episode metrics
-and diagnostics. A task subclass adds its objects to the scene and implements `reset_task`,
-`task_observation` and `update` over arrays of all simulations. The single gymnasium env
+observation (`envs.tasks.observation`), reward composition (eq. 1 of the paper), trial
+bookkeeping and the episode metrics and diagnostics (`envs.tasks.records`). A task subclass
+adds its objects to the scene and implements `reset_task`, `task_observation` and `update`
+over arrays of all simulations. The single gymnasium env
 (`HCIEnv`) is a `TaskSim` with n = 1 and the batched VecEnv (`envs.vector`) one with n > 1, so
 both run the same task code; the single env composes the reward and the info in Python numbers
 (`step_one`), which is faster for one simulation and tested to agree step for step.
@@ -38,22 +39,13 @@ from envs.rewards import (
     distance_term,
 )
 from envs.tasks.declaration import Option, TaskDeclaration, check_options
+from envs.tasks.observation import ArmObservation, as_slice
 from envs.tasks.records import EpisodeRecords
 
 CONTROL_HZ = 20.0
 FINGERTIP_BIT = 4  # contact bit of objects that only the end effector touches (key caps)
-QVEL_SCALE = 0.1
-QACC_SCALE = 0.01
 VEL_STAGE = mujoco.mjtStage.mjSTAGE_VEL
 MAX_QVEL = 1e3  # rad/s: a simulation faster than this has diverged
-
-
-def as_slice(indices: list[int]) -> slice | np.ndarray:
-    """A slice when the indices are one contiguous run (cheaper to index with), else an array."""
-    first = int(indices[0])
-    if list(indices) == list(range(first, first + len(indices))):
-        return slice(first, first + len(indices))
-    return np.array(indices, dtype=int)
 
 
 @dataclass
@@ -82,7 +74,7 @@ class Marker:
     rgba: tuple[float, float, float, float]
 
 
-class TaskSim(EpisodeRecords):
+class TaskSim(EpisodeRecords, ArmObservation):
     """n simulations of one task. Subclasses set the class attributes (`declaration` first)
     and the four hooks; their keyword-only `__init__` parameters are the task's options."""
 
@@ -127,17 +119,7 @@ class TaskSim(EpisodeRecords):
         # the task's sensors (`update`'s per-substep sensordata), after the model's own
         first = int(m.sensor_adr[own_sensors]) if m.nsensor > own_sensors else 0
         self.task_sensors = slice(first, None) if first else None  # None: all are the task's
-        self.ee = m.site(self.arm.end_effector).id
-        joints = [m.joint(j) for j in arm_joints]
-        dofs = [j.dofadr[0] for j in joints]
-        self.arm_qpos = as_slice([j.qposadr[0] for j in joints])
-        self.arm_dofs = as_slice(dofs)
-        self.start_pose_qpos = [self.arm_qpos]  # every arm starts in the model's start pose
-        # the observed arm (a two-hand task switches these to the active arm): its muscles'
-        # activations (other actuators' activation states are not observed)
-        self.act_cols = as_slice(m.actuator_actadr[self.observed_muscles()].tolist())
-        self.shoulder = np.asarray(self.arm.shoulder, dtype=float).reshape(1, 3)
-        self.frame_sign = np.ones((1, 3))  # (1, -1, 1) observes a mirrored arm as the right one
+        dofs = self._find_arm(arm_joints)
         work = [m.joint(j).dofadr[0] for j in self.arm.work_joints] or dofs
         self._bind_batch(n, nthread)
         self.effort = Effort(
@@ -150,11 +132,10 @@ class TaskSim(EpisodeRecords):
         self.trial_steps_max = int(round(self.trial_seconds / self.dt))
         self.trial_limit = np.full(n, float(self.trial_steps_max))  # the same, as an operand
         self.rngs = [np.random.default_rng(None if seed is None else seed + i) for i in range(n)]
-        nact, nv = len(self.muscles), len(joints)
+        nact = len(self.muscles)
         # operands of the per-step numpy calls as arrays of the operands' shape: numpy's cost
         # per call on a few numbers is lowest without Python scalars or broadcasting
         self.no_excitation, self.full_excitation = np.zeros((n, nact)), np.ones((n, nact))
-        self.obs_scales = tuple(np.full((n, nv), v) for v in (QVEL_SCALE, QACC_SCALE, -10.0, 10.0))
         self.bind_observed_arm()
         self.obs_dim = self.obs_buffer.shape[1]
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, (self.obs_dim,), np.float32)
@@ -224,37 +205,6 @@ class TaskSim(EpisodeRecords):
     def observed_muscles(self) -> np.ndarray:
         """The muscle actuators whose activations are observed at first (all of them)."""
         return self.muscles
-
-    def bind_observed_arm(self) -> None:
-        """Views of the observed arm's end effector and state in the batch's arrays, made once
-        instead of indexing every step; call again after switching the observed arm."""
-        views = {
-            "ee_xpos": (self.site_xpos, self.site_xpos[:, self.ee]),
-            "obs_qpos": (self.qpos, self.qpos[:, self.arm_qpos]),
-            "obs_qvel": (self.qvel, self.qvel[:, self.arm_dofs]),
-            "obs_qacc": (self.qacc, self.qacc[:, self.arm_dofs]),
-            "obs_act": (self.act, self.act[:, self.act_cols]),
-        }
-        for name, (source, view) in views.items():
-            if view.size and not np.shares_memory(view, source):  # indexed by an id array
-                raise EnvConfigError(
-                    f"task {self.name!r} on model {self.arm.name!r}: the arm's {name[4:]} "
-                    "are not one contiguous block of the model; use hinge or slide joints and "
-                    "declare the arm's joints and muscles together"
-                )
-            setattr(self, name, view)
-        self.mirrored = bool(np.any(self.frame_sign < 0))  # its fingertip is observed flipped
-        self._bind_observation()
-
-    def _bind_observation(self) -> None:
-        """The observation buffer and views of its parts, which `observation` writes in place."""
-        nq, nv = self.obs_qpos.shape[1], self.obs_qvel.shape[1]
-        widths = (nq, nq, nv, nv, self.obs_act.shape[1], 3, *self.task_obs_parts)
-        self.obs_buffer = np.zeros((self.n, sum(widths)))
-        ends = np.cumsum(widths).tolist()
-        parts = [self.obs_buffer[:, end - w : end] for w, end in zip(widths, ends)]
-        task_parts = [part[:, 0] if part.shape[1] == 1 else part for part in parts[6:]]
-        self.proprioception_parts, self.task_obs_views = parts[:6], tuple(task_parts)
 
     def _effort_c(self) -> EffortCoefficients:
         """The arm's effort coefficients; the authors' MoBL values, with a warning, for a model
@@ -393,25 +343,6 @@ class TaskSim(EpisodeRecords):
         if np.vdot(self.qvel, self.qvel) < MAX_QVEL**2 and not np.count_nonzero(reset):
             return self.none_diverged
         return ~(np.abs(self.qvel).max(axis=1) < MAX_QVEL) | reset.any(axis=1)
-
-    def observation(self) -> np.ndarray:
-        """Proprioception of the observed arm (joint angles, velocities, accelerations, muscle
-        activations, end effector position relative to the shoulder) followed by the task's
-        observation."""
-        sin, cos, qvel, qacc, act, tip = self.proprioception_parts
-        qvel_scale, qacc_scale, qacc_low, qacc_high = self.obs_scales
-        np.sin(self.obs_qpos, out=sin)
-        np.cos(self.obs_qpos, out=cos)
-        np.multiply(self.obs_qvel, qvel_scale, out=qvel)
-        np.multiply(self.obs_qacc, qacc_scale, out=qacc)
-        np.maximum(qacc, qacc_low, out=qacc)
-        np.minimum(qacc, qacc_high, out=qacc)
-        act[...] = self.obs_act
-        np.subtract(self.ee_xpos, self.shoulder, out=tip)
-        if self.mirrored:
-            np.multiply(tip, self.frame_sign, out=tip)
-        self.task_observation(self.task_obs_views)
-        return self.obs_buffer.astype(np.float32)
 
     def _infos(self, weighted: np.ndarray, raw: np.ndarray) -> list[dict]:
         b, d, e = TERM_NAMES

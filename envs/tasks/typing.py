@@ -8,7 +8,7 @@ episode ends on the correct press or after 3 s (`keys_per_episode` chains keys, 
 (`phrase=True`): a phrase is typed key by key without resetting the arm, every press (correct
 or not) is typed, and the episode's `cer` is the character error rate. With `hands=2` a
 mirrored left arm joins and each key is typed by the nearer hand, driven by the same one-hand
-policy through mirrored observations.
+policy through mirrored observations. The keyboard's layout and bodies: `envs.tasks.keyboard`.
 """
 
 from __future__ import annotations
@@ -22,30 +22,20 @@ import numpy as np
 from envs.errors import EnvConfigError
 from envs.models.mirror import mirror_arm
 from envs.phrases import EVAL_PHRASES, levenshtein
-from envs.tasks.base import (
-    FINGERTIP_BIT,
-    VEL_STAGE,
-    Advance,
-    Marker,
-    StepOutcome,
-    TaskSim,
-    as_slice,
-)
+from envs.tasks.base import VEL_STAGE, Advance, Marker, StepOutcome, TaskSim
 from envs.tasks.declarations import TYPING
 from envs.tasks.env import HCIEnv
+from envs.tasks.keyboard import (
+    KEYBOARD_OFFSET,
+    KEYS,
+    SPACE_INDEX,
+    add_keyboard,
+    key_names,
+    key_positions,
+)
+from envs.tasks.observation import as_slice
 from envs.tasks.records import row_norm
 
-ROWS = ("qwertyuiop", "asdfghjkl", "zxcvbnm")
-ROW_STAGGER = (0.0, 0.25, 0.75)  # a standard keyboard's row offsets, in key pitches
-SPACE_CENTRE, SPACE_WIDTH = 4.75, 5.0  # in pitches from the left edge of the top row
-KEYS = "".join(ROWS) + " "
-SPACE_INDEX = len(KEYS) - 1
-KEY_HEIGHT = 0.006  # half height of a key cap (m)
-# the keyboard's centre in front of (x) and below (z) the shoulder (m); on the compact arm only
-# b, the right hand's key nearest the body at the midline, lies out of reach here (by 6 mm, less
-# than the key cap's half width; at (0.40, -0.32) b was 4.7 cm and v 2.7 cm out of reach, and
-# seed 0 typed at CER 0.113 instead of 0.097); (0.45, -0.36) brings every key within reach
-KEYBOARD_OFFSET = (0.43, -0.35)
 # the target key's offset from the fingertip is observed in units of 10 cm: in metres, the few
 # centimetres that tell the target from its neighbour were small inputs, and the policy learned
 # to aim more slowly (CER 0.145 instead of 0.113 at 2M steps, one seed)
@@ -79,30 +69,20 @@ class TypingSim(TaskSim):
         keyboard_offset: tuple[float, float] = KEYBOARD_OFFSET,
         **kwargs: Any,
     ) -> None:
-        if hands not in (1, 2):
-            raise EnvConfigError(f"typing: hands {hands!r} must be 1 or 2")
-        if hands == 2 and n != 1:
-            raise EnvConfigError("typing: two hands are simulated one environment at a time (n=1)")
-        if not 0 < activation_depth < key_travel:
-            raise EnvConfigError(
-                f"typing: activation_depth {activation_depth} must lie in (0, key_travel "
-                f"{key_travel})"
-            )
-        if keyboard_jitter < 0:
-            raise EnvConfigError(f"typing: keyboard_jitter {keyboard_jitter!r} must be >= 0")
+        _check_options(
+            n,
+            hands=hands,
+            activation_depth=activation_depth,
+            key_travel=key_travel,
+            keyboard_jitter=keyboard_jitter,
+            keyboard_offset=keyboard_offset,
+            keys_per_episode=keys_per_episode,
+            rest_between_keys=rest_between_keys,
+        )
         self.jitter = keyboard_jitter
-        if np.shape(keyboard_offset) != (2,) or not keyboard_offset[0] > 0:
-            raise EnvConfigError(
-                f"typing: keyboard_offset {keyboard_offset!r} must be [forward, up] in m from "
-                f"the shoulder, forward > 0 (default {list(KEYBOARD_OFFSET)})"
-            )
         self.offset = tuple(float(v) for v in keyboard_offset)
-        if keys_per_episode < 1:
-            raise EnvConfigError(f"typing: keys_per_episode {keys_per_episode!r} must be >= 1")
         self.hands, self.phrase_mode = hands, phrase
         self.stop_at_mistake = stop_at_mistake
-        if rest_between_keys < 0:
-            raise EnvConfigError(f"typing: rest_between_keys {rest_between_keys!r} must be >= 0")
         self.rest_max = rest_between_keys
         if keys_per_episode > 1 and not phrase:  # chained keys: move on from the last press
             self.n_trials = keys_per_episode
@@ -119,8 +99,8 @@ class TypingSim(TaskSim):
         self.next_phrase: str | None = None  # set to type a given phrase on the next reset
         super().__init__(n, **kwargs)
         m = self.model
-        self.key_qpos = np.array([m.joint(f"key_{k}").qposadr[0] for k in _names()])
-        self.key_top = np.array([m.site(f"key_{k}_top").id for k in _names()])
+        self.key_qpos = np.array([m.joint(f"key_{k}").qposadr[0] for k in key_names()])
+        self.key_top = np.array([m.site(f"key_{k}_top").id for k in key_names()])
         self.mocap_pos = self.batch.bind("mocap_pos")
         self.space_sites = np.array([m.site("space_right").id, m.site("space_left").id])
         self._hands_setup()
@@ -134,57 +114,14 @@ class TypingSim(TaskSim):
             )
         if self.hands == 2:
             self.left = mirror_arm(spec, arm, prefix="left_")
-        p = self.pitch
         cx = arm.shoulder[0] + self.offset[0]
         cz = arm.shoulder[2] + self.offset[1]
-        self.key_pos = {}
-        for r, row in enumerate((*ROWS, " ")):
-            x = cx + (1.5 - r) * p
-            if row == " ":
-                h, half_w = SPACE_CENTRE, SPACE_WIDTH / 2
-                self.key_pos[" "] = (x, arm.midline_y - (h - 4.5) * p, half_w)
-                continue
-            for c, key in enumerate(row):
-                h = c + ROW_STAGGER[r]
-                self.key_pos[key] = (x, arm.midline_y - (h - 4.5) * p, 0.5)
+        self.key_pos = key_positions(self.pitch, cx, arm.midline_y)
         # the keyboard is a mocap body, so that practice can shift it (keyboard_jitter)
         self.keyboard_pos = np.array([cx, arm.midline_y, cz])
-        base = spec.worldbody.add_body(name="keyboard", pos=self.keyboard_pos, mocap=True)
-        base.add_geom(
-            name="keyboard_base",
-            type=mujoco.mjtGeom.mjGEOM_BOX,
-            pos=[0, 0, -0.02],
-            size=[2.3 * p, 5.6 * p, 0.01],
-            contype=0,
-            conaffinity=2,
-            rgba=[0.25, 0.25, 0.28, 1],
+        add_keyboard(
+            spec, self.keyboard_pos, self.key_pos, self.pitch, self.travel, self.stiffness
         )
-        for key, name in zip(KEYS, _names()):
-            x, y, half_w = self.key_pos[key]
-            body = base.add_body(name=f"key_{name}", pos=[x - cx, y - arm.midline_y, 0.0])
-            body.add_joint(
-                name=f"key_{name}",
-                type=mujoco.mjtJoint.mjJNT_SLIDE,
-                axis=[0, 0, 1],
-                range=[-self.travel, 0.0],
-                stiffness=self.stiffness,
-                damping=3.0,
-            )
-            body.add_geom(
-                name=f"key_{name}",
-                type=mujoco.mjtGeom.mjGEOM_BOX,
-                size=[0.42 * p, (half_w - 0.08) * p, KEY_HEIGHT],
-                mass=0.02,
-                contype=0,
-                conaffinity=FINGERTIP_BIT,  # pressed by the fingertip; the hand passes over
-                rgba=[0.92, 0.92, 0.9, 1],
-            )
-            body.add_site(name=f"key_{name}_top", pos=[0, 0, KEY_HEIGHT], size=[0.003, 0, 0])
-        # a thumb hits the space bar near its own end: one target point per hand
-        space = spec.body("key_space")
-        for side, sign in (("right", -1.0), ("left", 1.0)):
-            end = sign * (SPACE_WIDTH / 2 - 1.0) * p
-            space.add_site(name=f"space_{side}", pos=[0, end, KEY_HEIGHT], size=[0.003, 0, 0])
 
     def _hands_setup(self) -> None:
         """Index sets of each hand, and which hand types each key (the nearer shoulder)."""
@@ -387,8 +324,37 @@ class TypingSim(TaskSim):
         return [Marker(self._target_point()[i] + [0, 0, 0.01], 0.008, (0.95, 0.55, 0.1, 0.8))]
 
 
-def _names() -> list[str]:
-    return [k if k != " " else "space" for k in KEYS]
+def _check_options(
+    n: int,
+    *,
+    hands: int,
+    activation_depth: float,
+    key_travel: float,
+    keyboard_jitter: float,
+    keyboard_offset: tuple[float, float],
+    keys_per_episode: int,
+    rest_between_keys: float,
+) -> None:
+    """Refuse option values `TypingSim` cannot simulate, naming the option and the bound."""
+    if hands not in (1, 2):
+        raise EnvConfigError(f"typing: hands {hands!r} must be 1 or 2")
+    if hands == 2 and n != 1:
+        raise EnvConfigError("typing: two hands are simulated one environment at a time (n=1)")
+    if not 0 < activation_depth < key_travel:
+        raise EnvConfigError(
+            f"typing: activation_depth {activation_depth} must lie in (0, key_travel {key_travel})"
+        )
+    if keyboard_jitter < 0:
+        raise EnvConfigError(f"typing: keyboard_jitter {keyboard_jitter!r} must be >= 0")
+    if np.shape(keyboard_offset) != (2,) or not keyboard_offset[0] > 0:
+        raise EnvConfigError(
+            f"typing: keyboard_offset {keyboard_offset!r} must be [forward, up] in m from "
+            f"the shoulder, forward > 0 (default {list(KEYBOARD_OFFSET)})"
+        )
+    if keys_per_episode < 1:
+        raise EnvConfigError(f"typing: keys_per_episode {keys_per_episode!r} must be >= 1")
+    if rest_between_keys < 0:
+        raise EnvConfigError(f"typing: rest_between_keys {rest_between_keys!r} must be >= 0")
 
 
 class TypingEnv(HCIEnv):

@@ -1,0 +1,193 @@
+"""The commands that run a study's trainings: validate (what a submit would run), submit,
+resume, autotune and cancel; the sweep's live progress."""
+
+from __future__ import annotations
+
+import contextlib
+import sys
+from collections.abc import Iterator
+from typing import Any
+
+import typer
+
+from sweeper import driver
+from sweeper.cli.common import StaleOpt, StorageOpt, console, err, fail, progress_bar
+from sweeper.errors import SweeperError
+from sweeper.expand import summary
+from sweeper.guideline import story
+from sweeper.search import policy_for
+from sweeper.service import cancel as cancel_job
+from sweeper.spec import load_spec, parse_spec
+from sweeper.store import counts, load_study, open_storage
+
+
+@contextlib.contextmanager
+def sweep_progress() -> Iterator[driver.Progress]:
+    """The sweep's live progress on stderr: a bar of trials done, those running, failed and
+    pruned, and the driver's ETA (from the trials finished so far)."""
+    from rich.progress import TextColumn
+
+    states = "running {task.fields[running]}  failed {task.fields[failed]}  pruned "
+    fields = TextColumn(states + "{task.fields[pruned]}  ETA {task.fields[eta]}")
+    with progress_bar("trials", "done", fields) as bar:
+        task = bar.add_task("sweep", total=None, running=0, failed=0, pruned=0, eta="?")
+
+        def show(p: dict[str, Any]) -> None:
+            eta = f"{p['eta_s'] / 60:.1f} min" if p["eta_s"] is not None else "?"
+            bar.update(
+                task,
+                completed=p["done"],
+                total=p["done"] + p["left"],
+                running=p["running"],
+                failed=p["failed"],
+                pruned=p["pruned"],
+                eta=eta,
+            )
+
+        yield show
+
+
+def validate(file: str) -> None:
+    """Check a sweep file and print its expansion (configs, seeds, trials, total steps)."""
+    try:
+        spec = load_spec(file)
+        policy = policy_for(spec)
+        first = policy.first_trials()
+        info = summary(spec, first, policy.planned(first))
+    except SweeperError as exc:
+        fail(exc)
+    for k, v in info.items():
+        console.print(f"{k:12} {v}", highlight=False)
+    coefficients = effort_coefficients(spec.model)
+    console.print(f"{'effort c_i':12} {coefficients}", highlight=False, soft_wrap=True)
+
+
+def effort_coefficients(model: Any) -> str:
+    """The effort coefficients the trials of this model will use, as validate shows them."""
+    from envs.models import load_model
+    from envs.rewards import AUTHORS_EFFORT
+
+    try:
+        own = load_model(model).effort
+    except Exception as exc:  # the model is checked again, with its error, when trials run
+        return f"unknown (the model does not load: {exc})"
+    values = ", ".join(f"{k}={v:.4g}" for k, v in (own or AUTHORS_EFFORT).to_dict().items())
+    return values + ("" if own else " (the authors' MoBL values: this model is not calibrated)")
+
+
+def submit(
+    file: str,
+    address: str = typer.Option(None, help="Ray cluster address HOST:PORT (default: local)."),
+    storage: str = typer.Option(
+        None, envvar="SWEEPER_STORAGE", help="Storage URL (default: the spec's storage)."
+    ),
+    max_parallel: int = typer.Option(
+        None, help="Trials at once (default: CPUs / cpus per trial)."
+    ),
+    extend: bool = typer.Option(False, help="Add new grid points or seeds to an existing study."),
+    cluster: str = typer.Option(
+        None, help="Run the driver on the cluster as a Ray Job: http://HEAD:8265."
+    ),
+    stale_after: float = StaleOpt,
+) -> None:
+    """Run every trial of a sweep file and record it in the study."""
+    if cluster and address:
+        fail(SweeperError("give --address (driver here) or --cluster (driver on the cluster)"))
+    try:
+        spec = load_spec(file)
+        if cluster:
+            from sweeper.service import submit_job
+
+            job = submit_job(spec, storage or spec.storage, cluster, extend)
+            console.print(
+                f"study {spec.study}: driver submitted as Ray Job {job} on {cluster}; `sweeper "
+                f"status {spec.study}` follows it, `sweeper cancel {spec.study}` stops it",
+                highlight=False,
+                soft_wrap=True,
+            )
+            return
+        with sweep_progress() as show:
+            final = driver.submit(
+                spec, storage, address, max_parallel, extend, show, stale_after=stale_after
+            )
+    except SweeperError as exc:
+        fail(exc)
+    except KeyboardInterrupt:
+        err.print("interrupted: running trials were re-enqueued; `sweeper resume` continues")
+        raise typer.Exit(130) from None
+    console.print(f"study {spec.study}: {final['complete']} complete, {final['fail']} failed")
+
+
+def resume(
+    study: str,
+    storage: str = StorageOpt,
+    address: str = typer.Option(None, help="Ray cluster address HOST:PORT."),
+    max_parallel: int = typer.Option(None),
+    stale_after: float = StaleOpt,
+) -> None:
+    """Finish a stored study after a crash or Ctrl-C, or join the drivers running it; finished
+    trials never run again, live drivers' trials are left to them."""
+    try:
+        with sweep_progress() as show:
+            final = driver.resume(
+                study, storage, address, max_parallel, show, stale_after=stale_after
+            )
+    except SweeperError as exc:
+        fail(exc)
+    except KeyboardInterrupt:
+        raise typer.Exit(130) from None
+    console.print(f"study {study}: {final['complete']} complete, {final['fail']} failed")
+
+
+def autotune(
+    task: str = typer.Option(..., "--task", help="pointing, tracking, choice_reaction, ..."),
+    model: str = typer.Option("arm", "--model"),
+    budget: int = typer.Option(
+        None, "--budget", help="Most trainings to spend (default 10 rounds)."
+    ),
+    storage: str = StorageOpt,
+    study: str = typer.Option(None, "--study", help="Study name (default autotune_TASK_MODEL)."),
+    seeds: int = typer.Option(1, "--seeds", help="Seeds per round, trained in parallel."),
+    steps: int = typer.Option(500_000, "--steps", help="Training steps per training."),
+    address: str = typer.Option(None, help="Ray cluster address HOST:PORT."),
+) -> None:
+    """Tune the reward with the paper's guidelines G1-G5 until the task succeeds."""
+    data = {
+        "study": study or f"autotune_{task}_{model}",
+        "task": task,
+        "model": model,
+        "search": "guideline",
+        "budget": budget,
+        "seeds": seeds,
+        "train": {
+            "total_timesteps": steps,
+            "eval_every": max(steps // 10, 2048),
+            "checkpoint_every": max(steps // 5, 1),
+        },
+        "storage": storage,
+    }
+    try:
+        spec = parse_spec(data, "sweeper autotune")
+        with sweep_progress() as show:
+            driver.submit(spec, storage, address, None, False, show)
+        s, _ = load_study(spec.study, open_storage(storage))
+    except SweeperError as exc:
+        fail(exc)
+    except KeyboardInterrupt:
+        raise typer.Exit(130) from None
+    sys.stdout.write(story(s.user_attrs.get("decisions", []), spec.objective_metric) + "\n")
+
+
+def cancel(study: str, storage: str = StorageOpt) -> None:
+    """Stop a study submitted with --cluster: running trials are re-enqueued with their
+    checkpoints, so `sweeper resume` (or submitting again) continues it."""
+    try:
+        s, _ = load_study(study, open_storage(storage))
+        state = cancel_job(s)
+        c = counts(s)
+    except SweeperError as exc:
+        fail(exc)
+    console.print(
+        f"study {study}: job {state}; {c['complete']} complete, {c['waiting']} waiting",
+        highlight=False,
+    )
