@@ -1,123 +1,618 @@
-"""Trainings until the first reward configuration reaches the success target:
-guideline procedure vs random vs TPE search over the same space (pointing, choice reaction).
+"""Trainings until the first reward configuration that reaches the task's target: the guideline
+tuner from failing starts against random and TPE search over the paper's whole reward space.
 
-    python benchmarks/tuner_efficiency.py [--json] [--reps 3] [--budget 4] [--steps 350000]
-        [--tasks T]
+    python benchmarks/tuner_efficiency.py [--json] [--out PATH] [--tasks T,...]
+        [--methods guideline,random,tpe] [--starts S,...] [--reps 3] [--budget 8]
+        [--steps N] [--workers 2] [--state DIR] [--table]
 
-Every training is a real PPO training on the `arm` model (one seed, `--steps` steps) run by
-the sweeper's trial runner. guideline: `search: guideline` from its own start;
-guideline_bad_start: from JAC effort x 20 with distance x 0.1; random / tpe: Optuna samplers
-over bonus log-uniform 0.1-100, distance kind, distance weight 0.1-10, effort model, effort
-weight 0.05-20. `trainings` lists per repetition how many trainings it took (null: not within
-the budget); repetitions differ in training seed and sampler seed.
+Every training is a real PPO training (one seed) on the `arm` model, run by the sweeper's driver
+with `stop_at` = the task's target, one training at a time per unit of work:
+
+- guideline: `search: guideline` from each failing start in STARTS (the same five for every
+  task), training seed 0;
+- random, tpe: `search: random|tpe` over `benchmarks/tuner_space.yaml` (bonus weight 0 or
+  log-uniform [0.1, 50]; distance kind; distance weight 0 or log-uniform [0.05, 2]; effort
+  model zero, DC, CTC, JAC or EJK; effort weight log-uniform [0.01, 20]); repetition r trains
+  with seed r and seeds its sampler with r (TPE's first 5 trials are random ones).
+
+A unit's count is the trainings (every seed's, a training run again after an interruption
+once) up to and including the first configuration whose main metric reaches the target
+(TASKS: success rate >= 0.9; tracking: time inside >= 0.8), null when the budget (the same B
+trainings for every method) ran out first. Steps per training are the same for every method
+of a task (TASKS, from the learning benchmarks; --steps overrides them for all tasks).
+
+Each unit (task, method, start or repetition) is an Optuna study in SQLite under
+`runs/bench/tuner/` (--state), run in a process of its own (--workers at once); a study
+interrupted (Ctrl-C, SIGTERM, a killed process) continues where it stopped when the script
+runs again, its trainings from their checkpoints. With --json each finished unit is merged
+into `benchmarks/results/tuner_efficiency.json` (--out) under a file lock as it finishes and
+skipped on the next run; at the end the JSON is printed:
+
+    {"budget": B, "tasks": {TASK: {"steps", "target", "metric", "episodes",
+        "guideline": {"starts": {START: trainings | null}, "traces": {START: text},
+                      "rewards": {START: reward}},
+        "random": {"trainings": [...], "seeds": [...]}, "tpe": {...}}},
+     "summary": {pooled medians, a miss counting as B + 1; the guideline's success share}}
+
+Without --json it prints the README table instead (--table: only that, from --out). Progress
+and the guideline's decision traces (as `sweeper explain` prints them) are lines starting '#'.
 """
 
 from __future__ import annotations
 
 import argparse
+import fcntl
 import json
+import multiprocessing
 import os
+import signal
 import statistics
 import sys
-import tempfile
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
-import optuna
+import yaml
 
-from sweeper import driver
-from sweeper.spec import parse_spec
-from sweeper.store import load_study, open_storage
+ROOT = Path(__file__).resolve().parent
+RESULTS = ROOT / "results" / "tuner_efficiency.json"
+SPACE = ROOT / "tuner_space.yaml"
+STATE = ROOT.parent / "runs" / "bench" / "tuner"
+METHODS = ("guideline", "random", "tpe")
+NOT_RUN = "not run"  # the reason of a trial failed without training (stop_at reached)
 
-TARGET = 0.9
-SPACE = {
-    "bonus_weight": {"loguniform": [0.1, 100]},
-    "distance_kind": {"choice": ["absolute", "squared", "exponential"]},
-    "distance_weight": {"loguniform": [0.1, 10]},
-    "effort_model": {"choice": ["zero", "dc", "ctc", "jac", "ejk"]},
-    "effort_weight": {"loguniform": [0.05, 20]},
+
+@dataclass(frozen=True)
+class Task:
+    """What a task's trainings get: steps (from the learning benchmarks, with a margin), the
+    target of its main metric, evaluation episodes, options."""
+
+    steps: int
+    target: float
+    why: str
+    episodes: int = 5
+    task_kwargs: dict[str, Any] = field(default_factory=dict)
+
+
+TASKS = {
+    "pointing": Task(
+        400_000, 0.9, "90% at 213k-266k steps (learn_core_tasks, 3 seeds; one at 86% at 370k)"
+    ),
+    "choice_reaction": Task(320_000, 0.9, "90% at 160k-213k steps (learn_core_tasks, 3 seeds)"),
+    "tracking": Task(1_000_000, 0.8, "time inside 0.87-0.90 after 1M steps (learn_core_tasks)"),
+    "remote_control": Task(
+        1_250_000,
+        0.9,
+        "distance + bonus: 70% at 0.75M-1M, 100% at 1.25M steps (learn_case_studies, seed 0); "
+        "10 evaluation episodes as the paper's case study (one trial each)",
+        episodes=10,
+    ),
+    "typing": Task(
+        1_750_000,
+        0.9,
+        "CER 7% at 1.75M steps with the case study's practice options (learn_case_studies); "
+        "not in the default tasks: ~20 min per training",
+        task_kwargs={
+            "keys_per_episode": 5,
+            "keyboard_jitter": 0.03,
+            "stop_at_mistake": False,
+            "rest_between_keys": 1.0,
+        },
+    ),
 }
-BAD_START = {
-    "bonus_weight": 8.0,
-    "distance_kind": "exponential",
-    "distance_weight": 0.1,
-    "effort_model": "jac",
-    "effort_weight": 20.0,
-}
+DEFAULT_TASKS = ("pointing", "choice_reaction", "tracking", "remote_control")
+STARTS = ("no_bonus", "no_distance", "effort_dominates", "bonus_mismatched", "weak_distance")
 
 
-def base(root: Path, study: str, task: str, rep: int, steps: int, budget: int) -> dict:
+def starts(task: str) -> dict[str, dict[str, Any]]:
+    """The failing starts of the guideline tuner: the guidelines' own start (exponential distance
+    w=1 + the task's bonus, no effort) with one of the paper's failures put in.
+
+    - no_bonus: distance only (the arm hovers near the target, touches without pressing);
+    - no_distance: bonus only (nothing guides the arm);
+    - effort_dominates: + JAC effort x 10 (the arm freezes);
+    - bonus_mismatched: the other bonus kind's weight: 0.5 for a bonus that ends a trial
+      (pointing, choice reaction, typing), 8 for one earned every step (tracking, remote
+      control);
+    - weak_distance: distance x 0.1 with JAC effort x 1 (the paper: small distance weights
+      with JAC/CTC fail; G5 must restore the distance while lowering the effort).
+    """
+    from sweeper.guideline import GuidelineParams, bonus_ends_trial, start_config
+
+    params = GuidelineParams()
+    base = start_config(task, params)
+    one_shot = bonus_ends_trial(task)
     return {
-        "study": study,
-        "task": task,
-        "seeds": [rep],
-        "budget": budget,
-        "train": {"total_timesteps": steps, "eval_every": steps // 8, "checkpoint_every": steps},
-        "objective": "success_rate",
-        "storage": f"sqlite:///{root / 'tuner.db'}",
-        "artifacts": str(root / "runs"),
+        "no_bonus": {**base, "bonus_weight": 0.0},
+        "no_distance": {**base, "distance_weight": 0.0},
+        "effort_dominates": {**base, "effort_model": "jac", "effort_weight": 10.0},
+        "bonus_mismatched": {
+            **base,
+            "bonus_weight": params.bonus_per_step if one_shot else params.bonus_one_shot,
+        },
+        "weak_distance": {
+            **base,
+            "distance_weight": 0.1,
+            "effort_model": "jac",
+            "effort_weight": 1.0,
+        },
     }
 
 
-def trainings_to_target(study: optuna.Study) -> int | None:
-    """1-based count of trainings (in order) until the first one reaching the target."""
-    done = sorted(
-        (t for t in study.get_trials() if t.state.name in ("COMPLETE", "FAIL", "PRUNED")),
-        key=lambda t: t.number,
-    )
-    for count, t in enumerate(done, 1):
-        if t.value is not None and t.value >= TARGET:
-            return count
+@dataclass(frozen=True)
+class Unit:
+    """One guideline run from a start, or one repetition of random or TPE search."""
+
+    task: str
+    method: str
+    key: str  # the start's name, or the repetition's number
+
+    @property
+    def name(self) -> str:
+        return f"{self.task}.{self.method}.{self.key}"
+
+    def study(self, steps: int, budget: int) -> str:
+        """Its study's name: another number of steps or budget is another study."""
+        return f"{self.name}.s{steps}.b{budget}"
+
+
+def steps_of(task: str, args: argparse.Namespace) -> int:
+    return args.steps or TASKS[task].steps
+
+
+def unit_spec(unit: Unit, args: argparse.Namespace) -> dict[str, Any]:
+    """The sweep spec of a unit (a mapping for `parse_spec`)."""
+    task, steps = TASKS[unit.task], steps_of(unit.task, args)
+    every = max(steps // 8, 512)  # the learning curve G3a reads; checkpoints as often
+    name = unit.study(steps, args.budget)
+    common = {
+        "study": name,
+        "task": unit.task,
+        "model": "arm",
+        "task_kwargs": task.task_kwargs,
+        "budget": args.budget,
+        "train": {"total_timesteps": steps, "eval_every": every, "checkpoint_every": every},
+        "evaluation": {"episodes": task.episodes},
+        "storage": f"sqlite:///{args.state / (name + '.db')}",
+        "artifacts": str(args.state / "runs"),
+    }
+    if unit.method == "guideline":
+        start = starts(unit.task)[unit.key]
+        guideline = {"start": start, "params": {"success_target": task.target}}
+        return {**common, "search": "guideline", "seeds": [0], "guideline": guideline}
+    space = yaml.safe_load(SPACE.read_text())  # its reward space; the rest is set here
+    return {**space, **common, "search": unit.method, "seeds": [int(unit.key)]}
+
+
+def trainings_to_target(rows: list[Any], target: float) -> int | None:
+    """Trainings (distinct configuration x seed) up to and including the first configuration
+    whose completed trainings reached `target` on average over their seeds (in the order the
+    configurations finished); None when none did. Trials failed without training (stop_at
+    reached) are not counted."""
+    ran = [
+        t
+        for t in sorted(rows, key=lambda t: t.number)
+        if t.state.name in ("COMPLETE", "PRUNED", "FAIL")
+        and not str(t.user_attrs.get("fail_reason", "")).startswith(NOT_RUN)
+    ]
+    done: dict[Any, list[Any]] = {}
+    for t in ran:
+        if t.state.name == "COMPLETE" and t.value is not None:
+            done.setdefault(t.user_attrs.get("config_id"), []).append(t)
+    for trials_of in sorted(done.values(), key=lambda ts: ts[-1].number):
+        if statistics.mean(t.value for t in trials_of) >= target:
+            last = trials_of[-1].number
+            keys = {
+                (t.user_attrs.get("config_id"), t.user_attrs.get("seed"))
+                for t in ran
+                if t.number <= last
+            }
+            return len(keys)
     return None
 
 
-def run(method: str, task: str, rep: int, args: argparse.Namespace, root: Path) -> int | None:
-    name = f"{task}_{method}_{rep}"
-    spec = base(root, name, task, rep, args.steps, args.budget)
-    if method.startswith("guideline"):
-        spec["search"] = "guideline"
-        if method == "guideline_bad_start":
-            spec["guideline"] = {"start": BAD_START}
+def finished(study: Any, spec: Any, target: float) -> bool:
+    """Whether a unit's study has ended: the guidelines decided to stop, or random/TPE spent
+    the budget or reached the target, with no trial left to run."""
+    from sweeper.store import best_value, counts
+
+    c = counts(study)
+    if c["waiting"] or c["running"]:
+        return False
+    if spec.search == "guideline":
+        decisions = study.user_attrs.get("decisions", [])
+        return bool(decisions) and decisions[-1]["guideline"] == "stop"
+    best = best_value(study)
+    return c["complete"] + c["pruned"] >= (spec.budget or 0) or (
+        best is not None and best >= target
+    )
+
+
+def outcome(unit: Unit, args: argparse.Namespace) -> dict[str, Any] | None:
+    """A finished unit's result read from its study (no Ray); None while it is not finished."""
+    from sweeper.autotune import trace
+    from sweeper.spec import parse_spec
+    from sweeper.store import load_study, open_storage, study_exists, trials
+
+    spec = parse_spec(unit_spec(unit, args), unit.name)
+    if not (args.state / f"{spec.study}.db").exists():
+        return None
+    storage = open_storage(spec.storage)
+    if not study_exists(storage, spec.study):
+        return None
+    study, _ = load_study(spec.study, storage)
+    target = TASKS[unit.task].target
+    if not finished(study, spec, target):
+        return None
+    rows = trials(study)
+    result: dict[str, Any] = {"trainings": trainings_to_target(rows, target), "rows": rows}
+    if unit.method == "guideline":
+        result["trace"] = trace(study, spec)
+        result["reward"] = spec.guideline.start
+    return result
+
+
+def say(text: str) -> None:
+    for line in text.splitlines() or [""]:
+        print(f"# {line}", flush=True)
+
+
+def describe(unit: Unit, rows: list[Any]) -> list[str]:
+    """One line per trial: its reward and objective."""
+    lines = []
+    for t in sorted(rows, key=lambda t: t.number):
+        r = t.user_attrs.get("reward") or {}
+        value = f"{t.value:.3f}" if t.value is not None else t.state.name
+        if t.state.name == "FAIL":
+            value += f" ({str(t.user_attrs.get('fail_reason', ''))[:70]})"
+        effort = (
+            f"{r.get('effort_model')} x {r.get('effort_weight', 0):.3g}"
+            if r.get("effort_model", "zero") != "zero"
+            else "no effort"
+        )
+        lines.append(
+            f"{unit.name} #{t.number}: bonus "
+            f"{r.get('bonus_weight', 0):.3g}, {r.get('distance_kind')} x "
+            f"{r.get('distance_weight', 0):.3g}, {effort} -> {value}"
+        )
+    return lines
+
+
+# ------------------------------------------------------------------------------------ results
+
+
+def shown(v: int | None) -> str:
+    """A count of trainings, '—' for not within the budget."""
+    return "—" if v is None else str(v)
+
+
+@contextmanager
+def locked(path: Path) -> Iterator[None]:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path.with_suffix(".lock"), "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        yield
+
+
+def read_results(path: Path, budget: int | None) -> dict[str, Any]:
+    """The stored results (empty for a new file); refuses a file of another format, or of
+    another budget than `budget` (None: any)."""
+    if not path.exists():
+        if budget is None:
+            raise SystemExit(f"{path}: no results yet (run with --json)")
+        return {"budget": budget, "tasks": {}}
+    out = json.loads(path.read_text())
+    if "tasks" not in out or "budget" not in out:
+        raise SystemExit(f"{path}: not results of this benchmark's format; give another --out")
+    if budget is not None and out["budget"] != budget:
+        raise SystemExit(
+            f"{path} holds results with budget {out['budget']}, this run has --budget {budget}; "
+            "give the same budget or another --out"
+        )
+    return out
+
+
+def task_entry(out: dict[str, Any], task: str, args: argparse.Namespace) -> dict[str, Any]:
+    """A task's results, made with its settings; refuses results of other steps."""
+    from envs.tasks.declarations import declaration
+
+    steps, spec = steps_of(task, args), TASKS[task]
+    entry = out["tasks"].setdefault(
+        task,
+        {
+            "steps": steps,
+            "target": spec.target,
+            "metric": declaration(task).main_metric,
+            "episodes": spec.episodes,
+        },
+    )
+    if entry["steps"] != steps:
+        raise SystemExit(
+            f"results for {task} were measured with {entry['steps']} steps per training, this "
+            f"run trains {steps}; give the same --steps or another --out"
+        )
+    return entry
+
+
+def stored(out: dict[str, Any], unit: Unit) -> bool:
+    entry = out["tasks"].get(unit.task, {}).get(unit.method, {})
+    if unit.method == "guideline":
+        return unit.key in entry.get("starts", {})
+    return int(unit.key) in entry.get("seeds", [])
+
+
+def record(
+    out: dict[str, Any], unit: Unit, result: dict[str, Any], args: argparse.Namespace
+) -> None:
+    """Put a finished unit into the results `out` and update the summary."""
+    entry = task_entry(out, unit.task, args)
+    if unit.method == "guideline":
+        g = entry.setdefault("guideline", {"starts": {}, "traces": {}, "rewards": {}})
+        g["starts"][unit.key] = result["trainings"]
+        g["traces"][unit.key] = result["trace"]
+        g["rewards"][unit.key] = result["reward"]
     else:
-        spec["search"] = method
-        spec["reward"] = SPACE
-    parsed = parse_spec(spec, name)
-    # one training at a time: the count of trainings until success is what is compared
-    driver.submit(parsed, max_parallel=1, stop_at=TARGET)
-    study, _ = load_study(name, open_storage(parsed.storage))
-    for t in sorted(study.get_trials(), key=lambda t: t.number):  # the trace, for the reader
-        print(f"  {name} #{t.number}: {t.user_attrs.get('reward')} -> {t.value}", file=sys.stderr)
-    return trainings_to_target(study)
+        m = entry.setdefault(unit.method, {"trainings": [], "seeds": []})
+        by_seed = dict(zip(m["seeds"], m["trainings"]))
+        by_seed[int(unit.key)] = result["trainings"]
+        m["seeds"] = sorted(by_seed)
+        m["trainings"] = [by_seed[s] for s in m["seeds"]]
+    out["summary"] = summary(out)
 
 
-def median(counts: list[int | None]) -> float | None:
-    """The median with repetitions that never reached the target counted as worst; None when
-    the median repetition did not reach it."""
-    value = statistics.median([c if c is not None else float("inf") for c in counts])
-    return None if value == float("inf") else value
+def merge(path: Path, unit: Unit, result: dict[str, Any], args: argparse.Namespace) -> None:
+    """Add a finished unit to the results file: under its lock, replaced in one step."""
+    with locked(path):
+        out = read_results(path, args.budget)
+        record(out, unit, result, args)
+        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+        tmp.write_text(json.dumps(out, indent=1) + "\n")
+        os.replace(tmp, path)
+
+
+def summary(out: dict[str, Any]) -> dict[str, Any]:
+    """Pooled medians over every (task, start) and (task, repetition), a miss counting as
+    budget + 1, the guideline's share of starts that succeeded, and the issue's two checks."""
+    miss = out["budget"] + 1
+    pooled: dict[str, list[int | None]] = {m: [] for m in METHODS}
+    for entry in out["tasks"].values():
+        pooled["guideline"] += list(entry.get("guideline", {}).get("starts", {}).values())
+        for m in ("random", "tpe"):
+            pooled[m] += entry.get(m, {}).get("trainings", [])
+    s: dict[str, Any] = {"miss_counts_as": miss}
+    for m, values in pooled.items():
+        if values:
+            s[m] = {
+                "median": statistics.median(miss if v is None else v for v in values),
+                "runs": len(values),
+                "succeeded": sum(v is not None for v in values),
+            }
+    g = s.get("guideline")
+    if g:
+        g["success_share"] = round(g["succeeded"] / g["runs"], 3)
+        s["guideline_succeeds_from_90_percent"] = g["success_share"] >= 0.9
+        for m in ("random", "tpe"):
+            if m in s:
+                s[f"guideline_at_most_half_of_{m}"] = g["median"] <= s[m]["median"] / 2
+    return s
+
+
+def table(out: dict[str, Any]) -> str:
+    """The README table: a row per start of the guideline tuner (then random and TPE search),
+    a column per task; the pooled medians below it."""
+    b, tasks = out["budget"], out["tasks"]
+
+    def listed(counts: list[int | None]) -> str:
+        if not counts:
+            return ""
+        med = statistics.median(b + 1 if v is None else v for v in counts)
+        return f"{', '.join(shown(v) for v in counts)} (median {med:g})"
+
+    def head(task: str, e: dict[str, Any]) -> str:
+        target = f"{e['metric'].replace('_', ' ')} >= {e['target']:g}"
+        n = e["steps"]
+        steps = f"{n / 1e6:g}M" if n >= 1_000_000 else f"{n / 1000:g}k"
+        return f"{task.replace('_', ' ')} ({target}, {steps} steps)"
+
+    rows = [
+        "| guideline tuner from | " + " | ".join(head(t, e) for t, e in tasks.items()) + " |",
+        "| --- |" + " --- |" * len(tasks),
+    ]
+    for start in STARTS:
+        cells = [e.get("guideline", {}).get("starts", {}) for e in tasks.values()]
+        if any(start in c for c in cells):
+            rows.append(
+                f"| {start} | "
+                + " | ".join(shown(c[start]) if start in c else "" for c in cells)
+                + " |"
+            )
+    for m, label in (("random", "random search"), ("tpe", "TPE")):
+        cells = [e.get(m, {}).get("trainings", []) for e in tasks.values()]
+        if any(cells):
+            rows.append(f"| {label} | " + " | ".join(listed(c) for c in cells) + " |")
+    s = out.get("summary") or summary(out)
+    notes = [f"Trainings to the target; — = not within the budget of {b} (counted as {b + 1})."]
+    if "guideline" in s:
+        g = s["guideline"]
+        line = (
+            f"Pooled medians: guideline {g['median']:g} over {g['runs']} starts "
+            f"({g['succeeded']} of {g['runs']} within the budget)"
+        )
+        for m in ("random", "tpe"):
+            if m in s:
+                line += f", {m} {s[m]['median']:g} over {s[m]['runs']} runs"
+        notes.append(line + ".")
+    return "\n".join([*rows, "", *notes])
+
+
+# ---------------------------------------------------------------------------------- running
+
+
+def run_unit(unit: Unit, args: argparse.Namespace) -> None:
+    """Run (or continue) one unit in this process; merge it with --json. Exit code 130 when
+    interrupted (its study keeps what it did), 3 when another process runs it."""
+    from sweeper import driver
+    from sweeper.spec import parse_spec
+
+    name = unit.name
+    args.state.mkdir(parents=True, exist_ok=True)
+    spec = parse_spec(unit_spec(unit, args), name)
+    with open(args.state / f"{spec.study}.lock", "w") as lock:
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            say(f"{name}: another process runs it; skipped")
+            sys.exit(3)
+        result = outcome(unit, args)
+        if result is None:
+            seen: list[tuple[int, int]] = []
+
+            def progress(p: dict[str, Any]) -> None:
+                now = (p["done"], p["failed"])
+                if not seen or seen[-1] != now:
+                    seen.append(now)
+                    say(f"{name}: {p['done']} done, {p['running']} running, {p['failed']} failed")
+
+            say(f"{name}: training ({spec.train.total_timesteps:,} steps each)")
+            try:
+                target = TASKS[unit.task].target
+                driver.submit(spec, max_parallel=1, progress=progress, stop_at=target)
+            except KeyboardInterrupt:
+                say(f"{name}: interrupted; run again to continue")
+                sys.exit(130)
+            result = outcome(unit, args)
+        if result is None:
+            say(f"{name}: the study did not finish (see the trials above); run again")
+            sys.exit(1)
+        for line in describe(unit, result["rows"]):
+            say(line)
+        say(f"{name}: {shown(result['trainings'])} trainings to the target")
+        if args.json:
+            merge(args.out, unit, result, args)
+
+
+def units(args: argparse.Namespace) -> list[Unit]:
+    out = []
+    for task in args.tasks:
+        for method in args.methods:
+            if method == "guideline":
+                out += [Unit(task, method, s) for s in args.starts]
+            else:
+                out += [Unit(task, method, str(r)) for r in range(args.reps)]
+    return out
+
+
+def run_all(pending: list[Unit], args: argparse.Namespace) -> None:
+    """Run the units in processes of their own, `--workers` at a time. SIGTERM is passed on
+    to them (they stop as the sweeper's driver does: trials re-enqueued, from checkpoints)."""
+    ctx = multiprocessing.get_context("spawn")
+    running: dict[Any, Unit] = {}
+    terminated = False
+
+    def on_sigterm(signum: int, frame: Any) -> None:
+        nonlocal terminated
+        terminated = True
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, on_sigterm)
+    queue = list(pending)
+    try:
+        while queue or running:
+            while queue and len(running) < args.workers:
+                unit = queue.pop(0)
+                proc = ctx.Process(target=run_unit, args=(unit, args), name=str(unit))
+                proc.start()
+                running[proc] = unit
+            time.sleep(1.0)
+            for proc in [p for p in running if not p.is_alive()]:
+                unit = running.pop(proc)
+                if proc.exitcode not in (0, 3):
+                    say(f"{unit.name}: exit code {proc.exitcode}")
+    except KeyboardInterrupt:
+        say("interrupted: the running units stop and keep their studies; run again to continue")
+        for proc in running:
+            if terminated:
+                proc.terminate()  # a terminal's Ctrl-C reached them already
+        deadline = time.time() + 120
+        for proc in running:
+            proc.join(max(1.0, deadline - time.time()))
+            if proc.is_alive():
+                proc.terminate()
+                proc.join(60)
+        sys.exit(130)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--json", action="store_true")
-    parser.add_argument("--reps", type=int, default=3)
-    parser.add_argument("--budget", type=int, default=4)
-    parser.add_argument("--steps", type=int, default=350_000)
-    parser.add_argument("--tasks", default="pointing,choice_reaction")
-    parser.add_argument("--methods", default="guideline,guideline_bad_start,random,tpe")
+    parser.add_argument("--json", action="store_true", help="merge into --out and print it")
+    parser.add_argument("--out", type=Path, default=RESULTS, help="the results file")
+    parser.add_argument("--tasks", default=",".join(DEFAULT_TASKS))
+    parser.add_argument("--methods", default=",".join(METHODS))
+    parser.add_argument("--starts", default=",".join(STARTS))
+    parser.add_argument("--reps", type=int, default=3, help="repetitions of random and TPE")
+    parser.add_argument("--budget", type=int, default=8, help="trainings per unit at most")
+    parser.add_argument("--steps", type=int, help="steps per training (default: per task)")
+    parser.add_argument("--workers", type=int, default=2, help="units run at once")
+    parser.add_argument("--state", type=Path, default=STATE, help="the units' studies")
+    parser.add_argument("--table", action="store_true", help="print --out as the README table")
     args = parser.parse_args()
-    out: dict = {}
-    with tempfile.TemporaryDirectory() as tmp:
-        for task in args.tasks.split(","):
-            out[task] = {}
-            for method in args.methods.split(","):
-                counts = [run(method, task, rep, args, Path(tmp)) for rep in range(args.reps)]
-                out[task][method] = {"trainings": counts, "median": median(counts)}
-                if not args.json:
-                    print(task, method, out[task][method], flush=True)
+    args.tasks = args.tasks.split(",")
+    args.methods = args.methods.split(",")
+    args.starts = args.starts.split(",")
+    args.state = args.state.resolve()
+    for name, given, valid in (
+        ("--tasks", args.tasks, TASKS),
+        ("--methods", args.methods, METHODS),
+        ("--starts", args.starts, STARTS),
+    ):
+        for value in given:
+            if value not in valid:
+                parser.error(f"{name}: {value!r} is not one of {', '.join(valid)}")
+    if args.budget < 1 or args.reps < 1 or args.workers < 1:
+        parser.error("--budget, --reps and --workers are at least 1")
+    if args.table:
+        print(table(read_results(args.out, None)))
+        return
+
+    empty = {"budget": args.budget, "tasks": {}}
+    out = read_results(args.out, args.budget) if args.json else empty
+    pending = []
+    for unit in units(args):
+        name = unit.name
+        if args.json and stored(out, unit):
+            say(f"{name}: in {args.out}; skipped")
+            continue
+        result = outcome(unit, args)
+        if result is None:
+            pending.append(unit)
+            continue
+        say(f"{name}: finished before: {shown(result['trainings'])} trainings to the target")
+        if args.json:
+            merge(args.out, unit, result, args)
+    say(f"{len(pending)} units to run, {args.workers} at a time; studies in {args.state}")
+    run_all(pending, args)
+
+    if args.json:
+        out = read_results(args.out, args.budget)
+    else:
+        for unit in units(args):
+            result = outcome(unit, args)
+            if result is not None:
+                record(out, unit, result, args)
+    wanted = {t: out["tasks"][t] for t in args.tasks if t in out["tasks"]}
+    for task, entry in wanted.items():
+        for start, text in entry.get("guideline", {}).get("traces", {}).items():
+            say(f"{task} from {start}:")
+            say("  " + (text or "no decisions").replace("\n", "\n  "))
     if args.json:
         print(json.dumps(out))
+    else:
+        print(table({**out, "tasks": wanted, "summary": summary({**out, "tasks": wanted})}))
 
 
 if __name__ == "__main__":

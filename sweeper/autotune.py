@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from sweeper.expand import trial_for
-from sweeper.guideline import Decision, GuidelineParams, Round, best_round, decide
+from sweeper.guideline import Decision, GuidelineParams, Round, best_round, decide, story
 from sweeper.spec import SweepSpec
 from sweeper.store import StoredTrial, Study, enqueue, fail_waiting, trials
 
@@ -51,6 +51,17 @@ class GuidelineTuner:
             rounds.append(round_of(done, self.spec.train.total_timesteps))
         return rounds
 
+    def trained(self, k: int) -> int:
+        """Trainings of the first `k` rounds: each (configuration, seed) once, so that a trial
+        run again after an interruption (a new trial of the same training, continued from its
+        checkpoint) does not spend the budget twice."""
+        keys = {
+            (t.user_attrs.get("config_id"), t.user_attrs.get("seed"))
+            for i in range(k)
+            for t in self._round_trials(i)
+        }
+        return len(keys)
+
     def advance(self) -> bool:
         """Decide after the last finished round; False once the procedure has stopped."""
         decisions = self.decisions()
@@ -61,7 +72,7 @@ class GuidelineTuner:
             self._enqueue_round(k - 1, decisions[-1]["reward"])
             return True
         history = self.history(k)
-        trained = sum(len(self._round_trials(i)) for i in range(k))
+        trained = self.trained(k)
         reached = [
             r
             for r in history
@@ -113,6 +124,15 @@ class GuidelineTuner:
         return True
 
 
+def trace(study: Study, spec: SweepSpec) -> str | None:
+    """The decision trace of a guideline study as `sweeper explain` prints it (None when it
+    has no decisions)."""
+    decisions = study.user_attrs.get("decisions")
+    if not decisions:
+        return None
+    return story(decisions, spec.objective_metric, GuidelineParams(**spec.guideline.params))
+
+
 def round_of(done: list[StoredTrial], total_timesteps: int) -> Round:
     """A round's results averaged over its seeds."""
 
@@ -138,4 +158,4 @@ def round_of(done: list[StoredTrial], total_timesteps: int) -> Round:
     )
 
 
-__all__ = ["GuidelineTuner"]
+__all__ = ["GuidelineTuner", "trace"]

@@ -17,9 +17,9 @@ from rich.console import Console
 from rich.table import Table
 
 from sweeper import driver, results
+from sweeper.autotune import trace
 from sweeper.errors import SweeperError
 from sweeper.expand import summary
-from sweeper.guideline import GuidelineParams, story
 from sweeper.lease import DEFAULT_STALE_AFTER_S, describe_drivers
 from sweeper.search import policy_for
 from sweeper.service import JOB_ATTR, job_state
@@ -219,7 +219,7 @@ def autotune(
         _fail(exc)
     except KeyboardInterrupt:
         raise typer.Exit(130) from None
-    sys.stdout.write(story(s.user_attrs.get("decisions", []), spec.objective_metric) + "\n")
+    sys.stdout.write((trace(s, spec) or "") + "\n")
 
 
 @app.command()
@@ -230,11 +230,10 @@ def explain(study: str, storage: str = StorageOpt) -> None:
         s, spec = load_study(study, open_storage(storage))
     except SweeperError as exc:
         _fail(exc)
-    decisions = s.user_attrs.get("decisions")
-    if not decisions:
+    text = trace(s, spec)
+    if text is None:
         _fail(SweeperError(f"study {study!r} has no guideline decisions (search: {spec.search})"))
-    params = GuidelineParams(**spec.guideline.params)
-    sys.stdout.write(story(decisions, spec.objective_metric, params) + "\n")
+    sys.stdout.write(text + "\n")
 
 
 @app.command()

@@ -125,7 +125,8 @@ class Driver:
     def _identity(self, params: dict[str, Any]) -> dict[str, Any]:
         """A trial's identity from its params (an asked one, or one an older version
         enqueued)."""
-        config = trial_for(self.spec, params, int(params.pop("seed")))
+        seed = int(params.pop("seed"))
+        config = trial_for(self.spec, self.policy.reward_of(params), seed)
         return {"config_id": config.config_id, "seed": config.seed, "reward": config.reward}
 
     def _dispatch(self) -> bool:

@@ -1,7 +1,8 @@
 """Sweep files: YAML loaded with a safe loader into validated pydantic models.
 
 In `reward`, a list is a grid axis, a scalar is fixed, and `{loguniform: [a, b]}`,
-`{uniform: [a, b]}` or `{choice: [...]}` are search distributions for random/TPE search.
+`{uniform: [a, b]}`, `{zero_or_loguniform: [a, b]}` (a weight: 0 or log-uniform) or
+`{choice: [...]}` are search distributions for random/TPE search.
 """
 
 from __future__ import annotations
@@ -44,11 +45,20 @@ class Uniform(Strict):
     uniform: tuple[float, float]
 
 
+class ZeroOrLogUniform(Strict):
+    """A weight that is 0 (its term left out) or log-uniform in [a, b], each half of the time
+    under random search: the paper's "{0} or [a, b] on a log scale"."""
+
+    zero_or_loguniform: tuple[float, float]
+
+
 class Choice(Strict):
     choice: list[Any]
 
 
-Distribution = Union[LogUniform, Uniform, Choice]
+Distribution = Union[LogUniform, Uniform, ZeroOrLogUniform, Choice]
+NUMERIC = (LogUniform, Uniform, ZeroOrLogUniform)
+KINDS = tuple(name for d in (*NUMERIC, Choice) for name in d.model_fields)
 Axis = Union[float, str, list[float | str], Distribution]
 
 
@@ -61,9 +71,31 @@ class RewardSpace(Strict):
     effort_model: Axis = "zero"
     effort_weight: Axis = 0.0
 
+    @model_validator(mode="before")
+    @classmethod
+    def _known_distributions(cls, data: Any) -> Any:
+        """A mapping is one distribution: its one key names it (the nearest for a typo)."""
+        fields = data.items() if isinstance(data, dict) else ()
+        for field, axis in fields:
+            if isinstance(axis, dict) and (len(axis) != 1 or next(iter(axis)) not in KINDS):
+                key = next(iter(axis), "")
+                raise ValueError(
+                    f"reward.{field}: {axis!r} is not a distribution; write one of "
+                    f"{', '.join(f'{{{k}: [...]}}' for k in KINDS)}{nearest(str(key), KINDS)}"
+                )
+        return data
+
     @model_validator(mode="after")
     def _check_values(self) -> RewardSpace:
+        for field in NAME_FIELDS:
+            axis = getattr(self, field)
+            if isinstance(axis, NUMERIC):
+                raise ValueError(
+                    f"reward.{field}: {written(axis)} samples numbers; give a name, a list "
+                    f"or {{choice: [...]}} of {', '.join(NAME_FIELDS[field])}"
+                )
         for field in WEIGHT_FIELDS:
+            _check_bounds(field, getattr(self, field))
             for value in axis_values(getattr(self, field)):
                 if isinstance(value, bool) or not isinstance(value, (int, float)):
                     raise ValueError(f"reward.{field}: {value!r} is not a number")
@@ -94,6 +126,34 @@ class RewardSpace(Strict):
         if isinstance(axis, Choice):
             return Choice(choice=[canonical(v) for v in axis.choice])
         return canonical(axis) if isinstance(axis, str) else axis
+
+
+def written(axis: LogUniform | Uniform | ZeroOrLogUniform) -> str:
+    """A numeric distribution as the YAML writes it: '{loguniform: [0.1, 50]}'."""
+    kind, (low, high) = next(iter(axis.model_dump().items()))
+    return f"{{{kind}: [{low:g}, {high:g}]}}"
+
+
+def _check_bounds(field: str, axis: Any) -> None:
+    """A distribution's bounds: low <= high, and low > 0 on a log scale (0 itself is what
+    zero_or_loguniform adds)."""
+    if not isinstance(axis, NUMERIC):
+        return
+    kind, (low, high) = next(iter(axis.model_dump().items()))
+    if low > high:
+        raise ValueError(
+            f"reward.{field}: {written(axis)} has low > high; write "
+            f"{{{kind}: [{high:g}, {low:g}]}}"
+        )
+    if kind != "uniform" and low <= 0:
+        fix = (
+            "it already includes 0: give the log-uniform part a low bound > 0, e.g. "
+            f"{{zero_or_loguniform: [{high / 1000:g}, {high:g}]}}"
+            if kind == "zero_or_loguniform"
+            else f"a log scale needs low > 0: use {{zero_or_loguniform: [a, {high:g}]}} with "
+            "a > 0 to include 0"
+        )
+        raise ValueError(f"reward.{field}: {written(axis)}: {fix}")
 
 
 class TrainSpec(Strict):
@@ -314,13 +374,13 @@ def axis_values(axis: Any) -> list[Any]:
         return axis
     if isinstance(axis, Choice):
         return axis.choice
-    if isinstance(axis, (LogUniform, Uniform)):
-        return list(axis.loguniform if isinstance(axis, LogUniform) else axis.uniform)
+    if isinstance(axis, NUMERIC):
+        return list(next(iter(axis.model_dump().values())))
     return [axis]
 
 
 def is_distribution(axis: Any) -> bool:
-    return isinstance(axis, (LogUniform, Uniform, Choice))
+    return isinstance(axis, (*NUMERIC, Choice))
 
 
 def _line_of(text: str, loc: tuple) -> int | None:

@@ -344,6 +344,7 @@ RECORD_ATTRS = (
     "wall_s",
     "node",
     "fail_reason",
+    "reward",
 )
 
 
@@ -355,13 +356,18 @@ def trial_record(trial: FrozenTrial) -> dict[str, Any]:
 def record(
     number: int, state: str, value: float | None, params: dict[str, Any], attrs: dict[str, Any]
 ) -> dict[str, Any]:
-    """A trial's record from its number, state name, objective, params and user attrs."""
+    """A trial's record from its number, state name, objective, params and user attrs; its
+    params are the reward it trained (its `reward` attribute: a `zero_or_loguniform` weight
+    switched to zero is 0 there, not its unused sampled value) once it has one."""
+    reward = attrs.get("reward")
+    if not isinstance(reward, dict):
+        reward = {k: v for k, v in params.items() if k != "seed"}
     return {
         "number": number,
         "state": state,
         "config_id": attrs.get("config_id"),
         "seed": attrs.get("seed"),
-        "params": {k: v for k, v in params.items() if k != "seed"},
+        "params": dict(reward),
         "objective": value,
         "metrics": attrs.get("metrics", {}),
         "diagnostics": attrs.get("diagnostics", {}),

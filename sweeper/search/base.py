@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import ClassVar
+from typing import Any, ClassVar
 
 from optuna.distributions import BaseDistribution
 from optuna.samplers import BaseSampler, RandomSampler
@@ -39,6 +39,10 @@ class SearchPolicy:
     def distributions(self) -> dict[str, BaseDistribution]:
         """The distributions of a trial's params; the same for every trial of a study."""
         return dict(QUEUED)
+
+    def reward_of(self, params: dict[str, Any]) -> dict[str, Any]:
+        """The reward a trial with these params (without the seed) trains."""
+        return params
 
     def first_trials(self) -> list[TrialConfig]:
         """What to enqueue when the study is prepared or resumed (enqueueing is idempotent)."""
