@@ -15,9 +15,9 @@ from rich.console import Console
 from rich.table import Table
 
 from sweeper import results
+from sweeper.autotune import trace
 from sweeper.cli.common import StorageOpt, console, err, fail, progress_bar
 from sweeper.errors import SweeperError
-from sweeper.guideline import GuidelineParams, story
 from sweeper.lease import describe_drivers
 from sweeper.service import JOB_ATTR, job_state
 from sweeper.store import (
@@ -39,11 +39,10 @@ def explain(study: str, storage: str = StorageOpt) -> None:
         s, spec = load_study(study, open_storage(storage))
     except SweeperError as exc:
         fail(exc)
-    decisions = s.user_attrs.get("decisions")
-    if not decisions:
+    text = trace(s, spec)
+    if text is None:
         fail(SweeperError(f"study {study!r} has no guideline decisions (search: {spec.search})"))
-    params = GuidelineParams(**spec.guideline.params)
-    sys.stdout.write(story(decisions, spec.objective_metric, params) + "\n")
+    sys.stdout.write(text + "\n")
 
 
 def studies(storage: str = StorageOpt) -> None:

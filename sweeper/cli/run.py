@@ -11,10 +11,10 @@ from typing import Any
 import typer
 
 from sweeper import driver
+from sweeper.autotune import trace
 from sweeper.cli.common import StaleOpt, StorageOpt, console, err, fail, progress_bar
 from sweeper.errors import SweeperError
 from sweeper.expand import summary
-from sweeper.guideline import story
 from sweeper.search import policy_for
 from sweeper.service import cancel as cancel_job
 from sweeper.spec import load_spec, parse_spec
@@ -175,7 +175,7 @@ def autotune(
         fail(exc)
     except KeyboardInterrupt:
         raise typer.Exit(130) from None
-    sys.stdout.write(story(s.user_attrs.get("decisions", []), spec.objective_metric) + "\n")
+    sys.stdout.write((trace(s, spec) or "") + "\n")
 
 
 def cancel(study: str, storage: str = StorageOpt) -> None:
