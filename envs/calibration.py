@@ -62,7 +62,8 @@ def next_weight(success: dict[float, float], start: float) -> float | None:
         return start
     worked, failed = _sides(success)
     if worked is not None and failed is not None:
-        return None if failed <= 2 * worked * (1 + 1e-9) else math.sqrt(worked * failed)
+        # weights are trained rounded to 4 digits: a factor 2 within 1%
+        return None if failed <= 2 * worked * (1 + 1e-2) else math.sqrt(worked * failed)
     tried = sorted(success)
     if failed is None:  # everything worked: go up
         if tried[-1] >= start * 2**MAX_DOUBLINGS:

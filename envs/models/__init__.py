@@ -21,18 +21,18 @@ from envs.rewards import EffortCoefficients
 HERE = Path(__file__).parent
 
 
-# the compact arm's effort coefficients from `benchmarks/calibrate_effort.py --model arm` (a
-# pointing policy at 94% success; its parts: u2 6.29, qacc2 23,728, dtau2 3,475, energy 0.742,
-# jerk 0.766, work 1.063 against MoBL-26's: the parts-matching procedure of session 10)
+# the compact arm's effort coefficients from `benchmarks/calibrate_effort.py --model arm`
+# (benchmarks/results/calibrate_effort.json): break weights on pointing under the coefficients
+# before (DC 0.88, JAC 1.12, CTC 0.021, EJK 2.1) moved to the paper's (40, 3.2, 3.2, 14)
 ARM_EFFORT = EffortCoefficients(
-    dc_u=0.07344,
-    jac_u=0.009845,
-    jac_qacc=2.791e-05,
-    ctc_u=0.3227,
-    ctc_dtau=0.01125,
-    ejk_energy=0.4366,
-    ejk_jerk=0.5496,
-    ejk_work=0.4524,
+    dc_u=0.001623,
+    jac_u=0.003481,
+    jac_qacc=9.868e-06,
+    ctc_u=0.002116,
+    ctc_dtau=7.375e-05,
+    ejk_energy=0.0649,
+    ejk_jerk=0.0817,
+    ejk_work=0.06725,
 )
 
 

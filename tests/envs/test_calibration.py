@@ -31,7 +31,7 @@ def test_the_search_brackets_the_break_within_a_factor_two(works_below):
     success = search(works_below, start=3.0)
     worked = max(w for w, s in success.items() if s >= 0.5)
     failed = min(w for w, s in success.items() if s < 0.5)
-    assert worked < works_below <= failed <= 2 * worked * 1.000001
+    assert worked < works_below <= failed <= 2 * worked * 1.01
     assert break_weight(success) == pytest.approx(math.sqrt(worked * failed))
     assert len(success) <= 6
 
