@@ -29,14 +29,13 @@ from sweeper.store import (
     best_value,
     check_same_spec,
     counts,
-    create_study,
+    create_or_load,
     enqueue,
     finish,
     identify,
     load_study,
     open_storage,
     save_spec,
-    study_exists,
     use_sampler,
 )
 from sweeper.tasks import (
@@ -306,14 +305,11 @@ def prepare(spec: SweepSpec, url: str, extend: bool = False) -> Study:
     storage = open_storage(url)
     artifacts.check_writable(spec.artifacts)
     policy = policy_for(spec)
-    if study_exists(storage, spec.study):
-        study, old = load_study(spec.study, storage)
+    study, old = create_or_load(spec, storage, policy.sampler())
+    if old is not None:
         check_same_spec(old, spec, extend)
         save_spec(study, spec)
-        use_sampler(study, policy.sampler())
-    else:
-        study = create_study(spec, storage, policy.sampler())
-    enqueue(study, policy.first_trials())
+    enqueue(study, policy.first_trials())  # any number of drivers at once: each trial once
     return study
 
 

@@ -22,7 +22,7 @@ from typing import Any
 import optuna
 
 from sweeper import sql
-from sweeper.store import Claimed, enqueue_rows, finish, rdb, retrying, study_id
+from sweeper.store import Claimed, enqueue_rows, finish, storage_of, study_id
 
 DEFAULT_STALE_AFTER_S = 60.0
 DRIVER_PREFIX = "sweeper:driver:"
@@ -54,7 +54,7 @@ class Lease:
         if stale_after <= 0:
             raise ValueError(f"--stale-after must be positive, got {stale_after}")
         self.study = study
-        self.storage = rdb(study)
+        self.storage = storage_of(study)
         self.stale_after = stale_after
         self.interval = heartbeat_interval(stale_after)
         self.host, self.pid = socket.gethostname(), os.getpid()
@@ -80,7 +80,7 @@ class Lease:
 
     def claim(self) -> Claimed | None:
         """Claim the first waiting trial and hold it; None when none is waiting."""
-        got = retrying("claim", sql.claim)(self.storage, study_id(self.study))
+        got = sql.claim(self.storage, study_id(self.study))
         if got is None:
             return None
         self.hold(got[0], got[1])
@@ -89,7 +89,7 @@ class Lease:
     def hold(self, trial_id: int, number: int, new: bool = False) -> None:
         """Count a trial as held; `new`: one `ask` created, which has no heartbeat yet."""
         if new:
-            retrying("heartbeat", sql.start_heartbeat)(self.storage, trial_id)
+            sql.start_heartbeat(self.storage, trial_id)
         with self._lock:
             self.held[trial_id] = number
 
@@ -112,8 +112,8 @@ class Lease:
             f"its driver sent no heartbeat for {self.stale_after:g} s (--stale-after); re-enqueued"
         )
         taken = []
-        for tid in retrying("stale", sql.stale_running)(self.storage, sid, self.stale_after):
-            if retrying("fail", sql.fail_if_stale)(self.storage, tid, self.stale_after, reason):
+        for tid in sql.stale_running(self.storage, sid, self.stale_after):
+            if sql.fail_if_stale(self.storage, tid, self.stale_after, reason):
                 trial = self.storage.get_trial(tid)
                 requeue(self.study, trial)
                 taken.append(trial.number)
@@ -127,7 +127,7 @@ class Lease:
             try:
                 with self._lock:
                     ids = list(self.held)
-                retrying("renew", sql.renew)(self.storage, ids)
+                sql.renew(self.storage, ids)
                 self._record()
             except Exception as exc:  # the next beat tries again; stale_after allows several
                 log.warning("heartbeat failed: %s", str(exc).splitlines()[0])
@@ -159,7 +159,7 @@ class Lease:
 
 def drivers(study: optuna.Study, live_only: bool = True) -> dict[str, dict[str, Any]]:
     """The drivers recorded in a study (by default those that have not ended)."""
-    attrs = rdb(study).get_study_system_attrs(study_id(study))
+    attrs = storage_of(study).get_study_system_attrs(study_id(study))
     return {
         k: v
         for k, v in attrs.items()

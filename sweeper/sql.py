@@ -10,6 +10,10 @@ datetime_complete)`, `trial_params(trial_id, param_name, param_value, distributi
 States are stored by name ('WAITING', 'RUNNING', ...). Writes keep Optuna's invariants: a trial's
 number is the count of the study's trials before it, and trials are created while holding the
 study's row lock, as Optuna does (on SQLite every transaction is `BEGIN IMMEDIATE`).
+
+Reads, and writes that check what they change, are repeated on transient database errors
+(`transient_retry`; `finish` recognises its own earlier commit). `study_lock`, `known_keys`
+and `insert_waiting` are steps of one transaction, which the caller repeats as a whole.
 """
 
 from __future__ import annotations
@@ -21,12 +25,13 @@ from collections.abc import Iterator
 from datetime import datetime, timedelta
 from typing import Any
 
-import optuna
 from optuna.distributions import BaseDistribution, distribution_to_json, json_to_distribution
 from sqlalchemy import DateTime, bindparam, text
 from sqlalchemy.engine import Connection
 
-Storage = optuna.storages.RDBStorage
+from sweeper.storage import RetryingStorage, transient_retry
+
+Storage = RetryingStorage
 Key = tuple[str, int]
 
 
@@ -42,6 +47,7 @@ def study_lock(storage: Storage, study_id: int) -> Iterator[Connection]:
         yield conn
 
 
+@transient_retry
 def state_counts(storage: Storage, study_id: int) -> dict[str, int]:
     """Trials of a study by state name (upper case), from one GROUP BY."""
     with storage.engine.connect() as conn:
@@ -128,6 +134,7 @@ def insert_waiting(
 Row = tuple[int, str, float | None, dict[str, Any], dict[str, Any]]
 
 
+@transient_retry
 def study_rows(storage: Storage, study_id: int, attr_keys: tuple[str, ...]) -> list[Row]:
     """Every trial of a study as (number, state, objective, params, user attrs among
     `attr_keys`), in four reads instead of Optuna's full FrozenTrials."""
@@ -206,6 +213,7 @@ def _stale_params(stale_after: float) -> dict[str, Any]:
     }
 
 
+@transient_retry
 def stale_running(storage: Storage, study_id: int, stale_after: float) -> list[int]:
     """The study's RUNNING trials whose heartbeat is older than `stale_after` seconds."""
     with storage.engine.connect() as conn:
@@ -239,10 +247,13 @@ def _set_attrs(conn: Connection, trial_id: int, attrs: dict[str, Any]) -> None:
     )
 
 
+@transient_retry
 def claim(storage: Storage, study_id: int) -> tuple[int, int, dict[str, Any]] | None:
     """Move the study's first WAITING trial to RUNNING with a fresh heartbeat, in one
     transaction; returns its id, number and user attributes, or None when none is waiting.
-    One conditional UPDATE decides (PostgreSQL skips rows another driver is claiming)."""
+    One conditional UPDATE decides (PostgreSQL skips rows another driver is claiming). A
+    retry after a commit whose answer was lost claims the next trial; the first one, held by
+    no driver, is taken over once its heartbeat is stale."""
     now = bindparam("now", type_=DateTime)
     with storage.engine.begin() as conn:
         skip = "" if conn.dialect.name == "sqlite" else " FOR UPDATE SKIP LOCKED"
@@ -284,63 +295,91 @@ def finish(
     """Write a trial's result (user attrs, curve as intermediate values, objective) and move
     it to `state`, in one transaction, only while it is RUNNING: False, and nothing written,
     when it is not (another driver took it over). What `set_user_attr`, `report` and `tell`
-    do in ~15 transactions, each reading the whole trial back."""
+    do in ~15 transactions, each reading the whole trial back. Repeated on transient errors
+    as Optuna's state changes are (`RetryingStorage.set_trial_state_values`): a retry that
+    finds the trial already in `state` counts as done, since an earlier try committed before
+    its connection broke (or, for FAIL, a driver taking it over failed it too)."""
     if state not in FINISHED:
         raise ValueError(f"state {state!r}: expected one of {sorted(FINISHED)}")
     now = bindparam("now", type_=DateTime)
-    with storage.engine.begin() as conn:
-        done = conn.execute(
-            text(
-                f"UPDATE trials SET state = '{state}', datetime_complete = :now "
-                "WHERE trial_id = :t AND state = 'RUNNING'"
-            ).bindparams(now),
-            {"t": trial_id, "now": datetime.now()},
-        )
-        if done.rowcount != 1:
-            return False
-        if attrs:
-            _set_attrs(conn, trial_id, attrs)
-        if value is not None:
-            conn.execute(
+    tries = 0
+
+    @transient_retry
+    def finish() -> bool:
+        nonlocal tries
+        tries += 1
+        with storage.engine.begin() as conn:
+            done = conn.execute(
                 text(
-                    "INSERT INTO trial_values (trial_id, objective, value, value_type) "
-                    "VALUES (:t, 0, :v, :vt)"
-                ),
+                    f"UPDATE trials SET state = '{state}', datetime_complete = :now "
+                    "WHERE trial_id = :t AND state = 'RUNNING'"
+                ).bindparams(now),
+                {"t": trial_id, "now": datetime.now()},
+            )
+            if done.rowcount != 1:
+                return tries > 1 and _state(conn, trial_id) == state
+            _write_result(conn, trial_id, value, attrs, curve)
+            return True
+
+    return finish()
+
+
+def _state(conn: Connection, trial_id: int) -> str:
+    got = conn.execute(text("SELECT state FROM trials WHERE trial_id = :t"), {"t": trial_id})
+    return str(getattr(state := got.scalar_one(), "name", state))
+
+
+def _write_result(
+    conn: Connection,
+    trial_id: int,
+    value: float | None,
+    attrs: dict[str, Any],
+    curve: list[tuple[int, float]],
+) -> None:
+    if attrs:
+        _set_attrs(conn, trial_id, attrs)
+    if value is not None:
+        conn.execute(
+            text(
+                "INSERT INTO trial_values (trial_id, objective, value, value_type) "
+                "VALUES (:t, 0, :v, :vt)"
+            ),
+            {
+                "t": trial_id,
+                "v": value if math.isfinite(value) else None,
+                "vt": _value_type(value),
+            },
+        )
+    points = [(int(step), v) for step, v in curve if not math.isnan(v)]
+    if points:
+        conn.execute(
+            text(
+                "INSERT INTO trial_intermediate_values (trial_id, step, intermediate_value,"
+                " intermediate_value_type) VALUES (:t, :s, :v, :vt) "
+                "ON CONFLICT (trial_id, step) DO UPDATE SET intermediate_value = "
+                "excluded.intermediate_value, intermediate_value_type = "
+                "excluded.intermediate_value_type"
+            ),
+            [
                 {
                     "t": trial_id,
-                    "v": value if math.isfinite(value) else None,
-                    "vt": _value_type(value),
-                },
-            )
-        points = [(int(step), v) for step, v in curve if not math.isnan(v)]
-        if points:
-            conn.execute(
-                text(
-                    "INSERT INTO trial_intermediate_values (trial_id, step, intermediate_value,"
-                    " intermediate_value_type) VALUES (:t, :s, :v, :vt) "
-                    "ON CONFLICT (trial_id, step) DO UPDATE SET intermediate_value = "
-                    "excluded.intermediate_value, intermediate_value_type = "
-                    "excluded.intermediate_value_type"
-                ),
-                [
-                    {
-                        "t": trial_id,
-                        "s": step,
-                        "v": v if math.isfinite(v) else None,
-                        "vt": _value_type(v),
-                    }
-                    for step, v in points
-                ],
-            )
-        return True
+                    "s": step,
+                    "v": v if math.isfinite(v) else None,
+                    "vt": _value_type(v),
+                }
+                for step, v in points
+            ],
+        )
 
 
+@transient_retry
 def start_heartbeat(storage: Storage, trial_id: int) -> None:
     """Give a trial that `ask` created a heartbeat row."""
     with storage.engine.begin() as conn:
         _beat(conn, trial_id)
 
 
+@transient_retry
 def renew(storage: Storage, trial_ids: list[int]) -> None:
     """Renew the heartbeats of these trials, in one statement."""
     if not trial_ids:
@@ -354,6 +393,7 @@ def renew(storage: Storage, trial_ids: list[int]) -> None:
         )
 
 
+@transient_retry
 def fail_if_stale(storage: Storage, trial_id: int, stale_after: float, reason: str) -> bool:
     """FAIL a RUNNING trial with `reason` only if its heartbeat is still stale (one
     conditional UPDATE: an owner that renewed meanwhile keeps it). True if this call failed it."""

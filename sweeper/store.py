@@ -8,6 +8,7 @@ status, results) needs only the study name and the storage URL.
 
 from __future__ import annotations
 
+import time
 import weakref
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -27,7 +28,7 @@ from sweeper import sql
 from sweeper.errors import SpecError, StoreError
 from sweeper.expand import TrialConfig
 from sweeper.spec import SweepSpec, parse_spec
-from sweeper.storage import open_storage, redact, retrying
+from sweeper.storage import RetryingStorage, open_storage, redact, transient_retry
 
 optuna.logging.set_verbosity(optuna.logging.WARNING)
 
@@ -45,7 +46,24 @@ QUEUED: dict[str, BaseDistribution] = {
     "seed": IntDistribution(-(2**31), 2**31),
 }
 Reporter = Callable[[int, float], bool]  # (step, value) -> whether to prune
-_STUDY_IDS: weakref.WeakKeyDictionary[optuna.Study, int] = weakref.WeakKeyDictionary()
+SPEC_WAIT_S = 10.0  # how long a loader waits for the spec of a study created a moment ago
+
+
+@dataclass
+class _Opened:
+    """What the store knows of a study it opened: its storage (Optuna has no public accessor)
+    and, once looked up, its id."""
+
+    storage: RetryingStorage
+    study_id: int | None = None
+
+
+_OPENED: weakref.WeakKeyDictionary[optuna.Study, _Opened] = weakref.WeakKeyDictionary()
+
+
+def _opened(study: optuna.Study, storage: RetryingStorage) -> optuna.Study:
+    _OPENED[study] = _Opened(storage)
+    return study
 
 
 def pruner_for(spec: SweepSpec) -> optuna.pruners.BasePruner:
@@ -73,9 +91,11 @@ def study_sizes(storage: optuna.storages.BaseStorage) -> list[tuple[str, int]]:
 
 
 def create_study(
-    spec: SweepSpec, storage: optuna.storages.BaseStorage, sampler: Sampler | None = None
+    spec: SweepSpec, storage: RetryingStorage, sampler: Sampler | None = None
 ) -> optuna.Study:
-    """A new study of `spec` that asks `sampler` (a search policy's) for new trials."""
+    """A new study of `spec` that asks `sampler` (a search policy's) for new trials; raises
+    `optuna.exceptions.DuplicatedStudyError` when one of its name exists (see
+    `create_or_load`)."""
     study = optuna.create_study(
         study_name=spec.study,
         storage=storage,
@@ -84,7 +104,23 @@ def create_study(
         pruner=pruner_for(spec),
     )
     save_spec(study, spec)
-    return study
+    return _opened(study, storage)
+
+
+def create_or_load(
+    spec: SweepSpec, storage: RetryingStorage, sampler: Sampler
+) -> tuple[optuna.Study, SweepSpec | None]:
+    """The study of `spec`, asking `sampler` for new trials, and its stored spec: created
+    (stored spec None), or loaded when it exists, also when another process created it a
+    moment ago (several drivers started together on a fresh study)."""
+    if not study_exists(storage, spec.study):
+        try:
+            return create_study(spec, storage, sampler), None
+        except optuna.exceptions.DuplicatedStudyError:
+            pass  # another process created it since: load it as if it had been there
+    study, stored = load_study(spec.study, storage)
+    use_sampler(study, sampler)
+    return study, stored
 
 
 def save_spec(study: optuna.Study, spec: SweepSpec) -> None:
@@ -94,7 +130,7 @@ def save_spec(study: optuna.Study, spec: SweepSpec) -> None:
     study.set_user_attr("spec", data)
 
 
-def load_study(name: str, storage: optuna.storages.BaseStorage) -> tuple[optuna.Study, SweepSpec]:
+def load_study(name: str, storage: RetryingStorage) -> tuple[optuna.Study, SweepSpec]:
     """A stored study with its spec and the pruner the spec asks for (see `use_sampler`)."""
     if not study_exists(storage, name):
         names = study_names(storage)
@@ -104,10 +140,26 @@ def load_study(name: str, storage: optuna.storages.BaseStorage) -> tuple[optuna.
             f"no study {name!r} in this storage; studies: {', '.join(names) or 'none'}"
             f"{nearest(name, names)}"
         )
-    study = optuna.load_study(study_name=name, storage=storage)
-    spec = parse_spec(study.user_attrs["spec"], f"study {name}", stored=True)
+    study = _opened(optuna.load_study(study_name=name, storage=storage), storage)
+    spec = parse_spec(_stored_spec(study), f"study {name}", stored=True)
     study.pruner = pruner_for(spec)
     return study, spec
+
+
+def _stored_spec(study: optuna.Study) -> dict[str, Any]:
+    """The spec saved with a study; a study another process has just created (it has no
+    trial yet) gets it from that process's next transaction, so wait for it a little."""
+    deadline = time.monotonic() + SPEC_WAIT_S
+    while "spec" not in (attrs := study.user_attrs) and time.monotonic() < deadline:
+        if sql.state_counts(storage_of(study), study_id(study)):
+            break  # it has trials: no creator is about to save a spec
+        time.sleep(0.1)
+    if "spec" not in attrs:
+        raise StoreError(
+            f"study {study.study_name!r} has no stored spec: it was not made by the sweeper, "
+            "or its creator stopped before saving it; delete it or use another study name"
+        )
+    return attrs["spec"]
 
 
 def use_sampler(study: optuna.Study, sampler: Sampler) -> None:
@@ -134,17 +186,27 @@ def check_same_spec(old: SweepSpec, new: SweepSpec, extend: bool) -> None:
     raise SpecError(f"study {new.study!r} exists with a different spec ({shown}); {hint}")
 
 
-def rdb(study: optuna.Study) -> optuna.storages.RDBStorage:
-    """The RDB storage under a study (Optuna wraps it in a cache and has no public accessor:
-    the one private attribute read outside Optuna)."""
-    return getattr(study._storage, "_backend", study._storage)
+def _opened_as(study: optuna.Study) -> _Opened:
+    try:
+        return _OPENED[study]
+    except KeyError:
+        raise StoreError(
+            f"study {study.study_name!r} was not opened through sweeper.store "
+            "(create_study, load_study): its storage is unknown"
+        ) from None
+
+
+def storage_of(study: optuna.Study) -> RetryingStorage:
+    """The storage of a study this module opened (Optuna has no public accessor for it)."""
+    return _opened_as(study).storage
 
 
 def study_id(study: optuna.Study) -> int:
     """The study's id in the storage (looked up once per study object)."""
-    if study not in _STUDY_IDS:
-        _STUDY_IDS[study] = rdb(study).get_study_id_from_name(study.study_name)
-    return _STUDY_IDS[study]
+    opened = _opened_as(study)
+    if opened.study_id is None:
+        opened.study_id = opened.storage.get_study_id_from_name(study.study_name)
+    return opened.study_id
 
 
 def enqueue(study: optuna.Study, trials: list[TrialConfig], **attrs: Any) -> int:
@@ -172,7 +234,8 @@ def enqueue_rows(
     trial ids."""
     sid = study_id(study)
 
-    def insert(storage: optuna.storages.RDBStorage) -> list[int]:
+    @transient_retry  # safe: a retry after a lost commit finds its keyed rows already there
+    def enqueue_new(storage: RetryingStorage) -> list[int]:
         with sql.study_lock(storage, sid) as conn:
             known = sql.known_keys(conn, sid)
             new = []
@@ -184,12 +247,12 @@ def enqueue_rows(
                     known.add(k)
             return sql.insert_waiting(conn, sid, new, dists)
 
-    return retrying("enqueue", insert)(rdb(study))
+    return enqueue_new(storage_of(study))
 
 
 def counts(study: optuna.Study) -> dict[str, int]:
     """Trials by state, lower-case state names (one GROUP BY, not a read of every trial)."""
-    found = retrying("counts", sql.state_counts)(rdb(study), study_id(study))
+    found = sql.state_counts(storage_of(study), study_id(study))
     return {s.name.lower(): found.get(s.name, 0) for s in TrialState}
 
 
@@ -209,19 +272,19 @@ def trials(study: optuna.Study, states: tuple[str, ...] | None = None) -> list[F
 
 def trial_id(study: optuna.Study, number: int) -> int:
     """The storage id of the study's trial `number` (KeyError when there is none)."""
-    return rdb(study).get_trial_id_from_study_id_trial_number(study_id(study), number)
+    return storage_of(study).get_trial_id_from_study_id_trial_number(study_id(study), number)
 
 
 def trial_by_number(study: optuna.Study, number: int) -> FrozenTrial | None:
     try:
-        return rdb(study).get_trial(trial_id(study, number))
+        return storage_of(study).get_trial(trial_id(study, number))
     except KeyError:
         return None
 
 
 def fail_waiting(study: optuna.Study, reason: str) -> None:
     """Fail every waiting trial with `reason` (they are not to be run)."""
-    storage = rdb(study)
+    storage = storage_of(study)
     for t in trials(study, ("WAITING",)):
         tid = trial_id(study, t.number)
         storage.set_trial_user_attr(tid, "fail_reason", reason)
@@ -297,13 +360,15 @@ def finish(
 ) -> bool:
     """Write a RUNNING trial's result and move it to `state` (COMPLETE, PRUNED, FAIL) in one
     transaction; False, and nothing written, when it is no longer RUNNING."""
-    return sql.finish(rdb(study), trial_id, state, value, attrs or {}, curve or [])
+    return sql.finish(storage_of(study), trial_id, state, value, attrs or {}, curve or [])
 
 
 def pruning_reporter(storage_url: str, spec: SweepSpec, trial_id: int) -> Reporter:
     """A running trial's `report(step, value) -> prune?` (a Ray worker's link to the pruner)."""
-    study = optuna.load_study(
-        study_name=spec.study, storage=open_storage(storage_url), pruner=pruner_for(spec)
+    storage = open_storage(storage_url)
+    study = _opened(
+        optuna.load_study(study_name=spec.study, storage=storage, pruner=pruner_for(spec)),
+        storage,
     )
     live = optuna.trial.Trial(study, trial_id)
 
@@ -375,5 +440,5 @@ def record(
 
 def records(study: optuna.Study) -> list[dict[str, Any]]:
     """Every trial's record, read with a few queries (not Optuna's full trials)."""
-    rows = retrying("records", sql.study_rows)(rdb(study), study_id(study), RECORD_ATTRS)
+    rows = sql.study_rows(storage_of(study), study_id(study), RECORD_ATTRS)
     return [record(*row) for row in rows]

@@ -54,10 +54,10 @@ def test_a_trial_stores_its_files_and_a_retry_elsewhere_continues_from_them(tmp_
 def test_the_dashboard_s_artifact_store_is_in_the_bucket(tmp_path, s3_bucket):
     model = f"{s3_bucket}/runs/x/final_model.zip"
     fsspec.filesystem("s3").pipe_file(model.removeprefix("s3://"), b"PK model bytes")
-    study = optuna.create_study(storage=f"sqlite:///{tmp_path / 'a.db'}")
-    trial = study.ask()
+    storage = optuna.storages.RDBStorage(f"sqlite:///{tmp_path / 'a.db'}")
+    trial = optuna.create_study(storage=storage).ask()
     attach_artifacts(trial, [model, f"{s3_bucket}/runs/x/missing.json"], f"{s3_bucket}/runs")
-    (meta,) = get_all_artifact_meta(trial, storage=study._storage)
+    (meta,) = get_all_artifact_meta(trial, storage=storage)
     assert meta.filename == "final_model.zip"
     reader = artifact_store(f"{s3_bucket}/runs").open_reader(meta.artifact_id)
     assert reader.read() == b"PK model bytes"

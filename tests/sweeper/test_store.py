@@ -1,4 +1,5 @@
-"""Storage URLs: redaction, clear connection errors, and a real sweep on PostgreSQL."""
+"""Storage URLs: redaction, clear connection errors, retries of transient errors, and real
+sweeps on PostgreSQL, several processes at once."""
 
 import json
 import os
@@ -8,9 +9,14 @@ import threading
 
 import optuna
 import pytest
+from optuna.exceptions import StorageInternalError, UpdateFinishedTrialError
+from optuna.trial import TrialState
+from sqlalchemy import exc as sa_exc
 
+from sweeper import store
 from sweeper.errors import StoreError
-from sweeper.storage import APPLICATION_NAME, open_storage, redact
+from sweeper.storage import APPLICATION_NAME, RETRY_ATTEMPTS, RetryingStorage, open_storage, redact
+from sweeper.store import load_study
 from tests.conftest import PG, ROOT, run_cli, write_spec
 from tests.helpers.store_worker import N_CONFIGS, value_of
 
@@ -29,6 +35,85 @@ def test_connection_error_names_host_port_database_not_password():
     message = str(err.value)
     assert "host 127.0.0.1, port 1, database 'sweeps'" in message
     assert "s3cret" not in message
+
+
+def dropped() -> StorageInternalError:
+    """What Optuna raises when the database connection breaks during a call."""
+    cause = sa_exc.OperationalError("SELECT 1", {}, Exception("server closed the connection"))
+    err = StorageInternalError("An exception is raised during the commit.")
+    err.__cause__ = cause
+    return err
+
+
+def failing(times, then, error=dropped):
+    """A storage method that raises `error()` `times` times, then returns `then()`."""
+    calls = []
+
+    def method(*args, **kwargs):
+        calls.append(args)
+        if len(calls) <= times:
+            raise error()
+        return then(*args, **kwargs)
+
+    return method, calls
+
+
+def test_transient_errors_are_retried_and_others_raised_at_once(tmp_path, caplog):
+    storage = open_storage(f"sqlite:///{tmp_path / 'r.db'}")
+    method, calls = failing(2, storage.rdb.get_all_studies)
+    storage.rdb.get_all_studies = method
+    assert storage.get_all_studies() == [] and len(calls) == 3
+    assert caplog.text.count("storage get_all_studies failed") == 2
+    assert "retrying in 0.5 s" in caplog.text and "retrying in 1.0 s" in caplog.text
+    method, calls = failing(5, lambda: [], error=lambda: KeyError("no such study"))
+    storage.rdb.get_all_studies = method
+    with pytest.raises(KeyError):
+        storage.get_all_studies()
+    assert len(calls) == 1
+
+
+def test_storage_gives_up_after_bounded_retries_with_a_store_error(tmp_path, monkeypatch):
+    storage = open_storage(f"sqlite:///{tmp_path / 'r.db'}")
+    waits = []
+    monkeypatch.setattr(RetryingStorage.get_all_studies.retry, "sleep", waits.append)
+    method, calls = failing(100, lambda: [])
+    storage.rdb.get_all_studies = method
+    with pytest.raises(StoreError, match=r"get_all_studies failed 7 times .*giving up") as err:
+        storage.get_all_studies()
+    assert len(calls) == RETRY_ATTEMPTS and waits == [0.5, 1, 2, 4, 8, 16]
+    assert isinstance(err.value.__cause__, StorageInternalError)
+
+
+def test_a_state_change_whose_commit_went_through_before_the_error_counts_as_done(tmp_path):
+    storage = open_storage(f"sqlite:///{tmp_path / 'r.db'}")
+    study = optuna.create_study(storage=storage)
+    trial = study.ask()
+    tid = storage.get_trial_id_from_study_id_trial_number(
+        storage.get_study_id_from_name(study.study_name), trial.number
+    )
+    real = storage.rdb.set_trial_state_values
+
+    def commit_then_drop(*args, **kwargs):
+        storage.rdb.set_trial_state_values = real  # the retry reaches the database
+        real(*args, **kwargs)
+        raise dropped()
+
+    storage.rdb.set_trial_state_values = commit_then_drop
+    assert storage.set_trial_state_values(tid, TrialState.COMPLETE, [1.0])
+    assert storage.get_trial(tid).state == TrialState.COMPLETE
+    with pytest.raises(UpdateFinishedTrialError):  # a first try that finds it finished
+        storage.set_trial_state_values(tid, TrialState.FAIL)
+
+
+def test_a_study_without_a_stored_spec_is_refused_naming_it(tmp_path, monkeypatch):
+    storage = open_storage(f"sqlite:///{tmp_path / 'f.db'}")
+    optuna.create_study(study_name="foreign", storage=storage).enqueue_trial({"x": 1})
+    optuna.create_study(study_name="empty", storage=storage)
+    with pytest.raises(StoreError, match="study 'foreign' has no stored spec"):
+        load_study("foreign", storage)  # at once: it has trials, no creator is saving one
+    monkeypatch.setattr(store, "SPEC_WAIT_S", 0.3)  # one just created waits for its spec
+    with pytest.raises(StoreError, match="study 'empty' has no stored spec"):
+        load_study("empty", storage)
 
 
 def test_cli_storage_error_exits_2_without_password(tmp_path):
@@ -70,6 +155,36 @@ def test_eight_processes_enqueue_and_complete_400_trials_on_postgresql(pg_study)
     assert all(t.state.name == "COMPLETE" for t in trials)
     assert all(t.value == value_of(t.params) for t in trials)
     assert len(workers) > 1
+
+
+def test_three_drivers_preparing_one_fresh_study_at_once_enqueue_each_trial_once(
+    tmp_path, pg_study
+):
+    """Three processes run `prepare` (create or load the study, enqueue the grid) for the
+    same spec and study at the same moment: one creates it, the others load it, and every
+    (config_id, seed) is in the study exactly once."""
+    spec = write_spec(tmp_path, study=pg_study, seeds=5)  # 4 configs x 5 seeds
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    script = [sys.executable, "-m", "tests.helpers.prepare_worker", PG, str(spec)]
+    pipes = {"stdin": subprocess.PIPE, "stdout": subprocess.PIPE, "stderr": subprocess.PIPE}
+    procs = [subprocess.Popen(script, cwd=ROOT, env=env, text=True, **pipes) for _ in range(3)]
+    try:
+        assert [p.stdout.readline().strip() for p in procs] == ["ready"] * 3
+        for p in procs:  # all three are past their imports: start them together
+            p.stdin.write("go\n")
+            p.stdin.flush()
+        errors = [p.communicate(timeout=60)[1] for p in procs]
+    finally:
+        for p in procs:
+            if p.poll() is None:
+                p.kill()
+                p.wait()
+    assert [p.returncode for p in procs] == [0] * 3, "\n".join(errors)
+    trials = optuna.load_study(study_name=pg_study, storage=open_storage(PG)).trials
+    keys = [(t.user_attrs["config_id"], t.user_attrs["seed"]) for t in trials]
+    assert len(keys) == len(set(keys)) == 20
+    assert all(t.state.name == "WAITING" for t in trials)
+    assert sorted(t.number for t in trials) == list(range(20))
 
 
 def test_sweep_survives_dropped_database_connections(tmp_path, ray_cluster, pg_study):

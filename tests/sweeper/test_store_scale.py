@@ -1,16 +1,29 @@
 """The store's thin SQL (sweeper.sql) against Optuna's own API, on SQLite and PostgreSQL."""
 
+import contextlib
 import time
 
 import optuna
 import pytest
 from optuna.trial import TrialState
+from sqlalchemy import exc as sa_exc
 
 from sweeper import sql
 from sweeper.expand import expand
 from sweeper.lease import Lease
 from sweeper.spec import parse_spec
-from sweeper.store import counts, create_study, enqueue, open_storage, rdb, records, trial_record
+from sweeper.storage import RetryingStorage
+from sweeper.store import (
+    counts,
+    create_study,
+    enqueue,
+    open_storage,
+    records,
+    storage_of,
+    study_id,
+    trial_id,
+    trial_record,
+)
 from tests.conftest import PG
 
 
@@ -32,8 +45,8 @@ def test_enqueue_twice_is_a_no_op_and_failed_trials_come_back(study):
     first = study.get_trials()[0]
     assert first.params["bonus_weight"] == 0.0 and first.system_attrs["fixed_params"]
     assert first.user_attrs["reward"] == grid[0].reward
-    rdb(study).set_trial_state_values(first._trial_id, TrialState.RUNNING)
-    rdb(study).set_trial_state_values(first._trial_id, TrialState.FAIL)
+    storage_of(study).set_trial_state_values(trial_id(study, 0), TrialState.RUNNING)
+    storage_of(study).set_trial_state_values(trial_id(study, 0), TrialState.FAIL)
     assert enqueue(study, grid) == 1  # only the one that only ever failed
     assert counts(study) | {} == {
         "running": 0,
@@ -46,10 +59,10 @@ def test_enqueue_twice_is_a_no_op_and_failed_trials_come_back(study):
 
 def test_a_trial_is_claimed_once_and_finished_only_while_running(study):
     enqueue(study, expand(study.spec))
-    storage = rdb(study)
-    tid, number, attrs = sql.claim(storage, study._study_id)
+    storage = storage_of(study)
+    tid, number, attrs = sql.claim(storage, study_id(study))
     assert number == 0 and attrs["seed"] == 0
-    others = [sql.claim(storage, study._study_id) for _ in range(6)]
+    others = [sql.claim(storage, study_id(study)) for _ in range(6)]
     assert [o[1] for o in others[:5]] == [1, 2, 3, 4, 5] and others[5] is None
     curve = [(1024, 0.5), (2048, float("nan"))]
     assert sql.finish(storage, tid, "COMPLETE", 0.75, {"metrics": {"success_rate": 0.75}}, curve)
@@ -59,6 +72,34 @@ def test_a_trial_is_claimed_once_and_finished_only_while_running(study):
     assert t.intermediate_values == {1024: 0.5} and "fail_reason" not in t.user_attrs
     assert sql.finish(storage, others[0][0], "PRUNED", None, {"fail_reason": "pruned"}, [])
     assert records(study) == [trial_record(t) for t in study.get_trials()]
+
+
+class CommitThenDrop:
+    """An engine whose first transaction commits, then loses its connection."""
+
+    def __init__(self, engine):
+        self.engine, self.dialect, self.armed = engine, engine.dialect, True
+
+    @contextlib.contextmanager
+    def begin(self):
+        with self.engine.begin() as conn:
+            yield conn
+        if self.armed:
+            self.armed = False
+            raise sa_exc.OperationalError("COMMIT", {}, Exception("server closed the connection"))
+
+
+def test_a_finish_whose_commit_went_through_before_the_error_is_done_once(study, monkeypatch):
+    enqueue(study, expand(study.spec))
+    storage = storage_of(study)
+    tid, _, _ = sql.claim(storage, study_id(study))
+    dropping = CommitThenDrop(storage.engine)
+    monkeypatch.setattr(RetryingStorage, "engine", property(lambda _: dropping))
+    assert sql.finish(storage, tid, "COMPLETE", 0.5, {"metrics": {"x": 1}}, [(8, 0.25)])
+    monkeypatch.undo()
+    t = storage.get_trial(tid)
+    assert t.state == TrialState.COMPLETE and t.value == 0.5 and t.intermediate_values == {8: 0.25}
+    assert not sql.finish(storage, tid, "FAIL", None, {}, [])  # a first try: not RUNNING
 
 
 def test_only_a_stale_heartbeat_lets_another_driver_take_a_trial_over(study):
@@ -72,9 +113,9 @@ def test_only_a_stale_heartbeat_lets_another_driver_take_a_trial_over(study):
     assert storage_state(study, tid) == TrialState.FAIL
     retry = [t for t in study.get_trials() if t.user_attrs.get("retry_of") == number]
     assert len(retry) == 1 and retry[0].state == TrialState.WAITING
-    assert not sql.finish(rdb(study), tid, "COMPLETE", 1.0, {}, [])  # the owner comes back
+    assert not sql.finish(storage_of(study), tid, "COMPLETE", 1.0, {}, [])  # the owner comes back
     assert enqueue(study, expand(study.spec)) == 0
 
 
-def storage_state(study: optuna.Study, trial_id: int) -> TrialState:
-    return rdb(study).get_trial(trial_id).state
+def storage_state(study: optuna.Study, tid: int) -> TrialState:
+    return storage_of(study).get_trial(tid).state
