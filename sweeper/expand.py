@@ -9,7 +9,8 @@ from dataclasses import dataclass
 from typing import Any
 
 from envs.rewards import REWARD_FIELDS, canonical_reward
-from sweeper.spec import SweepSpec, axis_values
+from sweeper.axes import axis_values
+from sweeper.spec import SweepSpec
 
 
 @dataclass(frozen=True)

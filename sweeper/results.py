@@ -9,8 +9,8 @@ from collections.abc import Iterable
 from typing import Any
 
 from sweeper.errors import SweeperError
+from sweeper.records import records as all_records
 from sweeper.store import Study
-from sweeper.store import records as all_records
 
 ALLOWED = (
     ast.Expression,

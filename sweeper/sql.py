@@ -14,6 +14,7 @@ study's row lock, as Optuna does (on SQLite every transaction is `BEGIN IMMEDIAT
 Reads, and writes that check what they change, are repeated on transient database errors
 (`transient_retry`; `finish` recognises its own earlier commit). `study_lock`, `known_keys`
 and `insert_waiting` are steps of one transaction, which the caller repeats as a whole.
+The read of every trial's record (`study_rows`) is in `sweeper.records`.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ from collections.abc import Iterator
 from datetime import datetime, timedelta
 from typing import Any
 
-from optuna.distributions import BaseDistribution, distribution_to_json, json_to_distribution
+from optuna.distributions import BaseDistribution, distribution_to_json
 from sqlalchemy import DateTime, bindparam, text
 from sqlalchemy.engine import Connection
 
@@ -129,65 +130,6 @@ def insert_waiting(
             params,
         )
     return ids
-
-
-Row = tuple[int, str, float | None, dict[str, Any], dict[str, Any]]
-
-
-@transient_retry
-def study_rows(storage: Storage, study_id: int, attr_keys: tuple[str, ...]) -> list[Row]:
-    """Every trial of a study as (number, state, objective, params, user attrs among
-    `attr_keys`), in four reads instead of Optuna's full FrozenTrials."""
-    where = "JOIN trials t ON t.trial_id = x.trial_id WHERE t.study_id = :s"
-    with storage.engine.connect() as conn:
-        trials = conn.execute(
-            text("SELECT trial_id, number, state FROM trials WHERE study_id = :s ORDER BY number"),
-            {"s": study_id},
-        ).all()
-        values = conn.execute(
-            text(
-                f"SELECT x.trial_id, x.value, x.value_type FROM trial_values x {where} "
-                "AND x.objective = 0"
-            ),
-            {"s": study_id},
-        ).all()
-        attrs = conn.execute(
-            text(
-                f'SELECT x.trial_id, x."key", x.value_json FROM trial_user_attributes x {where} '
-                'AND x."key" IN :keys'
-            ).bindparams(bindparam("keys", expanding=True)),
-            {"s": study_id, "keys": list(attr_keys)},
-        ).all()
-        params = conn.execute(
-            text(
-                f"SELECT x.trial_id, x.param_name, x.param_value, x.distribution_json "
-                f"FROM trial_params x {where}"
-            ),
-            {"s": study_id},
-        ).all()
-    value_of = {tid: _stored_value(v, str(getattr(vt, "name", vt))) for tid, v, vt in values}
-    attrs_of: dict[int, dict[str, Any]] = {}
-    for tid, key, value_json in attrs:
-        attrs_of.setdefault(tid, {})[key] = json.loads(value_json)
-    dists: dict[str, BaseDistribution] = {}
-    params_of: dict[int, dict[str, Any]] = {}
-    for tid, name, internal, dist_json in params:
-        dist = dists.get(dist_json) or dists.setdefault(dist_json, json_to_distribution(dist_json))
-        params_of.setdefault(tid, {})[name] = dist.to_external_repr(internal)
-    return [
-        (
-            int(n),
-            str(getattr(st, "name", st)),
-            value_of.get(tid),
-            params_of.get(tid, {}),
-            attrs_of.get(tid, {}),
-        )
-        for tid, n, st in trials
-    ]
-
-
-def _stored_value(value: float | None, value_type: str) -> float:
-    return {"INF_POS": math.inf, "INF_NEG": -math.inf}.get(value_type, value)  # type: ignore
 
 
 def _stale(dialect: str) -> str:
@@ -423,5 +365,4 @@ __all__ = [
     "known_keys",
     "state_counts",
     "study_lock",
-    "study_rows",
 ]

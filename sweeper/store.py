@@ -1,9 +1,9 @@
 """The study store: one Optuna study per sweep on RDB storage (SQLite file or PostgreSQL).
 
-With `sweeper.sql` (the queries) and `sweeper.lease` (claims and heartbeats) this is the only
-code that touches Optuna's studies and trials: trial identity (config_id, seed), states,
-enqueue, records, artifacts. The spec is saved with the study, so everything later (resume,
-status, results) needs only the study name and the storage URL.
+With `sweeper.sql` (the queries), `sweeper.lease` (claims and heartbeats) and `sweeper.records`
+(trial records) this is the only code that touches Optuna's studies and trials: trial identity
+(config_id, seed), states, enqueue, artifacts. The spec is saved with the study, so everything
+later (resume, status, results) needs only the study name and the storage URL.
 """
 
 from __future__ import annotations
@@ -398,53 +398,3 @@ def attach_artifacts(
     from sweeper import artifacts
 
     artifacts.attach_artifacts(_live(study, claimed), files, artifacts_root)
-
-
-RECORD_ATTRS = (
-    "config_id",
-    "seed",
-    "metrics",
-    "diagnostics",
-    "steps",
-    "wall_s",
-    "node",
-    "fail_reason",
-    "reward",
-)
-
-
-def trial_record(trial: FrozenTrial) -> dict[str, Any]:
-    """A trial as `sweeper results --format json` prints it."""
-    return record(trial.number, trial.state.name, trial.value, trial.params, trial.user_attrs)
-
-
-def record(
-    number: int, state: str, value: float | None, params: dict[str, Any], attrs: dict[str, Any]
-) -> dict[str, Any]:
-    """A trial's record from its number, state name, objective, params and user attrs; its
-    params are the reward it trained (its `reward` attribute: a `zero_or_loguniform` weight
-    switched to zero is 0 there, not its unused sampled value) once it has one."""
-    reward = attrs.get("reward")
-    if not isinstance(reward, dict):
-        reward = {k: v for k, v in params.items() if k != "seed"}
-    return {
-        "number": number,
-        "state": state,
-        "config_id": attrs.get("config_id"),
-        "seed": attrs.get("seed"),
-        "params": dict(reward),
-        "objective": value,
-        "metrics": attrs.get("metrics", {}),
-        "diagnostics": attrs.get("diagnostics", {}),
-        "steps": attrs.get("steps"),
-        "wall_s": attrs.get("wall_s"),
-        "node": attrs.get("node"),
-        # a trial taken over while it still finished may carry the reason: not a failure
-        "fail_reason": attrs.get("fail_reason") if state != "COMPLETE" else None,
-    }
-
-
-def records(study: optuna.Study) -> list[dict[str, Any]]:
-    """Every trial's record, read with a few queries (not Optuna's full trials)."""
-    rows = sql.study_rows(storage_of(study), study_id(study), RECORD_ATTRS)
-    return [record(*row) for row in rows]

@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
+from sweeper.axes import RewardSpace, is_distribution
 from sweeper.expand import TrialConfig, expand
 from sweeper.search.base import SearchPolicy
-from sweeper.spec import RewardSpace, is_distribution
 
 
 class GridPolicy(SearchPolicy):

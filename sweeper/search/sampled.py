@@ -11,9 +11,9 @@ from optuna.distributions import BaseDistribution, CategoricalDistribution, Floa
 from optuna.samplers import BaseSampler, RandomSampler, TPESampler
 from optuna.trial import FrozenTrial, TrialState
 
+from sweeper.axes import Choice, LogUniform, Uniform, ZeroOrLogUniform
 from sweeper.expand import REWARD_FIELDS
 from sweeper.search.base import Counts, SearchPolicy
-from sweeper.spec import Choice, LogUniform, Uniform, ZeroOrLogUniform
 from sweeper.store import Claimed, Study, ask
 
 TPE_STARTUP_TRIALS = 5
