@@ -117,7 +117,15 @@ def create_or_load(
         try:
             return create_study(spec, storage, sampler), None
         except optuna.exceptions.DuplicatedStudyError:
-            pass  # another process created it since: load it as if it had been there
+            # another process created it since, or our own create committed before a dropped
+            # connection lost its reply (the retry then found the name taken)
+            study = _opened(optuna.load_study(study_name=spec.study, storage=storage), storage)
+            empty = not sql.state_counts(storage_of(study), study_id(study))
+            if empty and not _spec_comes(study):  # ours: save the spec its create did not
+                save_spec(study, spec)
+                study.pruner = pruner_for(spec)
+                use_sampler(study, sampler)
+                return study, None
     study, stored = load_study(spec.study, storage)
     use_sampler(study, sampler)
     return study, stored
@@ -146,20 +154,25 @@ def load_study(name: str, storage: RetryingStorage) -> tuple[optuna.Study, Sweep
     return study, spec
 
 
-def _stored_spec(study: optuna.Study) -> dict[str, Any]:
-    """The spec saved with a study; a study another process has just created (it has no
+def _spec_comes(study: optuna.Study) -> bool:
+    """Whether the study has a spec: a study another process has just created (it has no
     trial yet) gets it from that process's next transaction, so wait for it a little."""
     deadline = time.monotonic() + SPEC_WAIT_S
-    while "spec" not in (attrs := study.user_attrs) and time.monotonic() < deadline:
+    while "spec" not in study.user_attrs and time.monotonic() < deadline:
         if sql.state_counts(storage_of(study), study_id(study)):
             break  # it has trials: no creator is about to save a spec
         time.sleep(0.1)
-    if "spec" not in attrs:
+    return "spec" in study.user_attrs
+
+
+def _stored_spec(study: optuna.Study) -> dict[str, Any]:
+    """The spec saved with a study (waiting a little for a creator that is saving it)."""
+    if not _spec_comes(study):
         raise StoreError(
             f"study {study.study_name!r} has no stored spec: it was not made by the sweeper, "
             "or its creator stopped before saving it; delete it or use another study name"
         )
-    return attrs["spec"]
+    return study.user_attrs["spec"]
 
 
 def use_sampler(study: optuna.Study, sampler: Sampler) -> None:
