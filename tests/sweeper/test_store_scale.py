@@ -11,6 +11,7 @@ from sqlalchemy import exc as sa_exc
 from sweeper import sql
 from sweeper.expand import expand
 from sweeper.lease import Lease
+from sweeper.records import records, trial_record
 from sweeper.spec import parse_spec
 from sweeper.storage import RetryingStorage
 from sweeper.store import (
@@ -18,11 +19,9 @@ from sweeper.store import (
     create_study,
     enqueue,
     open_storage,
-    records,
     storage_of,
     study_id,
     trial_id,
-    trial_record,
 )
 from tests.conftest import PG
 
