@@ -238,12 +238,16 @@ RULES: tuple[Rule, ...] = (
     ),
     Rule(
         "G3a",
-        "a bonus that ends a trial; the target is reached in >= {reached_rate:.0%} of trials "
-        "without completing them",
+        "a bonus that ends a trial, no effort term; the target is reached in >= "
+        "{reached_rate:.0%} of trials without completing them (with effort: the last rule)",
         "bonus × {bonus_step:g}",
         "G3a: a bonus that ends a trial must outweigh staying near the target",
         "reaches the target but does not complete the trial: raise the bonus weight to {bonus:g}",
-        lambda e: e.one_shot and e.diagnostic("reached_rate") >= e.params.reached_rate,
+        lambda e: (
+            e.one_shot
+            and not e.has_effort
+            and e.diagnostic("reached_rate") >= e.params.reached_rate
+        ),
         lambda e: _bonus(e.reward["bonus_weight"] * e.params.bonus_step),
     ),
     Rule(

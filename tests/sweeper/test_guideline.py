@@ -144,6 +144,16 @@ def test_g5_lowers_effort_before_raising_distance_when_approaching_without_reach
     assert d.guideline == "G5" and d.reward["distance_weight"] == 2.0
 
 
+def test_with_effort_reaching_without_completing_lowers_effort_before_raising_the_bonus():
+    # the tuner benchmark's trace (pointing, JAC 2 after JAC 10 froze): reached the targets
+    # without completing at 0.76; raising the bonus gave 0.82, then 0.50, and the run stopped
+    d = next_([round_(reward(effort_model="jac", effort_weight=2.0), 0.76, reached_rate=0.9)])
+    assert d.guideline == "G5" and d.reward["effort_weight"] == 2.0 / P.effort_step
+    assert d.reward["bonus_weight"] == 8.0
+    d = next_([round_(reward(), 0.76, reached_rate=0.9)])  # without effort: the bonus
+    assert d.guideline == "G3a" and d.reward["bonus_weight"] == 8.0 * P.bonus_step
+
+
 def test_g5_raises_effort_on_instability_with_effort():
     d = next_(
         [round_(reward(effort_model="dc", effort_weight=1.0), 0.4, tremor=P.tremor_limit * 3)]
