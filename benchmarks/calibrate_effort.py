@@ -59,7 +59,7 @@ def main() -> None:
     from envs.rewards import AUTHORS_EFFORT
 
     efforts = args.efforts.split(",")
-    in_use = {e: coefficients_in_use(args.model, e) for e in efforts}
+    in_use = coefficients_in_use(args.model, efforts)
     table = {e: successes(stored_runs(RUNS), args.model, e, args.seed, args.steps, in_use[e])
              for e in efforts}
     running: dict = {}

@@ -19,6 +19,7 @@ import argparse
 import fcntl
 import json
 import os
+from collections.abc import Iterable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
@@ -76,13 +77,13 @@ def key(run: dict) -> tuple:
             run["steps"], coefficients)
 
 
-def coefficients_in_use(model: str, effort: str) -> dict[str, float]:
-    """The c_i a training of `effort` on `model` applies now."""
+def coefficients_in_use(model: str, efforts: Iterable[str]) -> dict[str, dict[str, float]]:
+    """effort model -> the c_i a training of it on `model` applies now (the model built once)."""
     from envs.models import BUILTIN
     from envs.rewards import AUTHORS_EFFORT
 
     c = BUILTIN[model]().effort or AUTHORS_EFFORT
-    return {n: getattr(c, n) for n in COEFFICIENTS[effort]}
+    return {e: {n: getattr(c, n) for n in COEFFICIENTS[e]} for e in efforts}
 
 
 def stored_runs(path: Path = RUNS) -> list[dict]:
@@ -103,7 +104,7 @@ def store(run: dict, path: Path = RUNS) -> None:
 def summary(model: str, runs: list[dict], steps: int) -> dict:
     """The benchmark's line for one model: mean success per effort model and weight."""
     by_cell: dict[str, dict[str, list[float]]] = {}
-    in_use = {e: coefficients_in_use(model, e) for e in COEFFICIENTS}
+    in_use = coefficients_in_use(model, COEFFICIENTS)
     for r in runs:
         if (r["model"], r["task"], r["steps"]) == (model, TASK, steps) and r[
             "coefficients"
@@ -133,7 +134,7 @@ def main() -> None:
     args = parser.parse_args()
     done = {key(r) for r in stored_runs()}
     efforts = args.efforts.split(",")
-    in_use = {e: coefficients_in_use(args.model, e) for e in efforts}
+    in_use = coefficients_in_use(args.model, efforts)
     jobs = [  # seed by seed: a first seed of every cell before the second
         (args.model, TASK, effort, float(weight), seed, args.steps)
         for seed in range(args.seeds)
