@@ -233,10 +233,12 @@ class TrialRunner:
     def save_checkpoint(self, model: Any) -> None:
         tmp = self.dir / f"checkpoint.{os.getpid()}.tmp.zip"
         model.save(tmp)
+        # progress first: a kill between the two leaves attempts.json at or past the checkpoint,
+        # so the steps counted as trained are never fewer than the steps trained
+        self.note_progress(int(model.num_timesteps))
         os.replace(tmp, self.dir / CHECKPOINT)
         self.files.push(CHECKPOINT)
         self._write(CURVE, json.dumps(self.curve))
-        self.note_progress(int(model.num_timesteps))
         self.files.push(TENSORBOARD)
 
     def intermediate(self, model: Any, steps: int) -> bool:
