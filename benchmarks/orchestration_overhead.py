@@ -32,7 +32,7 @@ import ray
 from sweeper import driver
 from sweeper.expand import expand
 from sweeper.spec import parse_spec
-from sweeper.store import load_study, open_storage
+from sweeper.study.store import load_study, open_storage
 from sweeper.trial import run_trial
 
 WARM_UP_STEPS = 2048

@@ -219,7 +219,7 @@ def trainings_to_target(rows: list[Any], target: float) -> int | None:
 def finished(study: Any, spec: Any, target: float) -> bool:
     """Whether a unit's study has ended: the guidelines decided to stop, or random/TPE spent
     the budget or reached the target, with no trial left to run."""
-    from sweeper.store import best_value, counts
+    from sweeper.study.store import best_value, counts
 
     c = counts(study)
     if c["waiting"] or c["running"]:
@@ -237,7 +237,7 @@ def outcome(unit: Unit, args: argparse.Namespace) -> dict[str, Any] | None:
     """A finished unit's result read from its study (no Ray); None while it is not finished."""
     from sweeper.autotune import trace
     from sweeper.spec import parse_spec
-    from sweeper.store import load_study, open_storage, study_exists, trials
+    from sweeper.study.store import load_study, open_storage, study_exists, trials
 
     spec = parse_spec(unit_spec(unit, args), unit.name)
     if not (args.state / f"{spec.study}.db").exists():

@@ -22,8 +22,8 @@ _EXPORTS = {
     "SweepSpec": "sweeper.spec",
     "load_spec": "sweeper.spec",
     "parse_spec": "sweeper.spec",
-    "load_study": "sweeper.store",
-    "open_storage": "sweeper.store",
+    "load_study": "sweeper.study.store",
+    "open_storage": "sweeper.study.store",
 }
 
 

@@ -16,7 +16,7 @@ import numpy as np
 from sweeper.expand import trial_for
 from sweeper.guideline import Decision, GuidelineParams, Round, best_round, decide, story
 from sweeper.spec import SweepSpec
-from sweeper.store import StoredTrial, Study, enqueue, fail_waiting, trials
+from sweeper.study.store import StoredTrial, Study, enqueue, fail_waiting, trials
 
 DEFAULT_ROUNDS = 10
 

@@ -1,7 +1,7 @@
 """The driver: enqueue or ask trials, dispatch them as Ray tasks, wait, tell the study.
 
 Nothing lives only in the driver: every trial it runs holds a lease with a heartbeat in the
-store (`sweeper.lease`), so several drivers drain one study together and a killed driver's
+store (`sweeper.study.lease`), so several drivers drain one study together and a killed driver's
 trials are failed and re-enqueued by any driver once their heartbeat is older than
 --stale-after; finished trials are never asked again, and every trial continues from its
 checkpoint. Per trial the driver reads only the rows it needs, never the whole study.
@@ -17,12 +17,12 @@ from typing import Any
 
 import ray
 
-from sweeper import artifacts
 from sweeper.expand import trial_for
-from sweeper.lease import DEFAULT_STALE_AFTER_S, Lease
 from sweeper.search import SearchPolicy, policy_for
 from sweeper.spec import SweepSpec
-from sweeper.store import (
+from sweeper.study import artifacts
+from sweeper.study.lease import DEFAULT_STALE_AFTER_S, Lease
+from sweeper.study.store import (
     Claimed,
     Study,
     attach_artifacts,

@@ -21,7 +21,7 @@ from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.ticker import NullFormatter  # noqa: E402
 
 from envs.rewards import WEIGHT_FIELDS  # noqa: E402
-from sweeper.store import Study, param_importances, trials  # noqa: E402
+from sweeper.study.store import Study, param_importances, trials  # noqa: E402
 
 EFFORT_COLOURS = {
     "zero": "#7f7f7f",

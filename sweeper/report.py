@@ -33,7 +33,7 @@ from sweeper.figures import (
 )
 from sweeper.guideline import GuidelineParams, story
 from sweeper.spec import SweepSpec
-from sweeper.store import Study, trials
+from sweeper.study.store import Study, trials
 
 Progress = Callable[[str], None]
 TEMPLATES = Environment(

@@ -9,8 +9,8 @@ from collections.abc import Iterable
 from typing import Any
 
 from sweeper.errors import SweeperError
-from sweeper.records import records as all_records
-from sweeper.store import Study
+from sweeper.study.records import records as all_records
+from sweeper.study.store import Study
 
 ALLOWED = (
     ast.Expression,

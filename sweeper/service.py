@@ -9,7 +9,7 @@ from typing import Any
 from sweeper.driver import prepare
 from sweeper.errors import SweeperError
 from sweeper.spec import SweepSpec
-from sweeper.store import Study
+from sweeper.study.store import Study
 
 JOB_ATTR = "ray_job"
 FINAL_STATES = ("STOPPED", "SUCCEEDED", "FAILED")

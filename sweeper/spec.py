@@ -114,7 +114,7 @@ class SweepSpec(Strict):
     @field_validator("artifacts")
     @classmethod
     def _artifacts(cls, v: str) -> str:
-        from sweeper.artifacts import check_location
+        from sweeper.study.artifacts import check_location
 
         return check_location(v)
 

@@ -30,9 +30,9 @@ def run_remote(
 ) -> dict[str, Any]:
     """A trial in a Ray worker (`trainer`: `run_trial` unless given). Returns a result, or
     {'state': 'fail'|'pruned', 'reason'}."""
-    from sweeper.artifacts import local_path
     from sweeper.spec import parse_spec
-    from sweeper.store import pruning_reporter
+    from sweeper.study.artifacts import local_path
+    from sweeper.study.store import pruning_reporter
     from sweeper.trial import TrialFailed, TrialPruned, run_trial
 
     spec = parse_spec(spec_dict)

@@ -31,9 +31,9 @@ from envs.rewards import RewardConfig
 from envs.tasks.declarations import env_class
 from envs.tasks.env import HCIEnv
 from envs.vector import BatchedVecEnv
-from sweeper.artifacts import ArtifactError, TrialFolder
 from sweeper.errors import SweeperError
 from sweeper.spec import SweepSpec
+from sweeper.study.artifacts import ArtifactError, TrialFolder
 
 ALGORITHMS = {"PPO": PPO, "SAC": SAC}
 PPO_DEFAULTS = {

@@ -11,10 +11,10 @@ import imageio.v2 as imageio
 import numpy as np
 
 from envs.rewards import RewardConfig
-from sweeper.artifacts import read_bytes
 from sweeper.errors import SweeperError
 from sweeper.spec import SweepSpec
-from sweeper.store import StoredTrial
+from sweeper.study.artifacts import read_bytes
+from sweeper.study.store import StoredTrial
 from sweeper.trial import ALGORITHMS, make_env
 
 FPS = 20  # one frame per control step (20 Hz)

@@ -11,7 +11,7 @@ import optuna
 import pytest
 
 from sweeper.errors import StoreError
-from sweeper.store import open_storage
+from sweeper.study.store import open_storage
 
 ROOT = Path(__file__).resolve().parents[1]
 PG = "postgresql+psycopg://postgres@127.0.0.1:5432/test"  # the machine's PostgreSQL

@@ -8,8 +8,8 @@ from typing import Any, NoReturn
 import typer
 from rich.console import Console
 
-from sweeper.lease import DEFAULT_STALE_AFTER_S
-from sweeper.store import redact
+from sweeper.study.lease import DEFAULT_STALE_AFTER_S
+from sweeper.study.store import redact
 
 console = Console()
 err = Console(stderr=True)

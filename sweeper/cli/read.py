@@ -18,9 +18,9 @@ from sweeper import results
 from sweeper.autotune import trace
 from sweeper.cli.common import StorageOpt, console, err, fail, progress_bar
 from sweeper.errors import SweeperError
-from sweeper.lease import describe_drivers
 from sweeper.service import JOB_ATTR, job_state
-from sweeper.store import (
+from sweeper.study.lease import describe_drivers
+from sweeper.study.store import (
     best_value,
     counts,
     load_study,
@@ -220,7 +220,7 @@ def dashboard(
     """Serve optuna-dashboard on the study storage with the artifact store of the sweeps."""
     from optuna_dashboard import run_server
 
-    from sweeper.artifacts import artifact_store, check_location
+    from sweeper.study.artifacts import artifact_store, check_location
 
     try:
         store = open_storage(storage)

@@ -18,7 +18,7 @@ from sweeper.expand import summary
 from sweeper.search import policy_for
 from sweeper.service import cancel as cancel_job
 from sweeper.spec import load_spec, parse_spec
-from sweeper.store import counts, load_study, open_storage
+from sweeper.study.store import counts, load_study, open_storage
 
 
 @contextlib.contextmanager

@@ -4,14 +4,11 @@ from __future__ import annotations
 
 from typing import Any, ClassVar
 
-from optuna.distributions import BaseDistribution
-from optuna.samplers import BaseSampler, RandomSampler
-
 from sweeper.expand import TrialConfig
 from sweeper.spec import SweepSpec
-from sweeper.store import QUEUED, Claimed, Study
+from sweeper.study.store import QUEUED, Claimed, Distributions, Sampler, Study, random_sampler
 
-Counts = dict[str, int]  # trials by lower-case state name, as `sweeper.store.counts` gives
+Counts = dict[str, int]  # trials by lower-case state name, as `sweeper.study.store.counts` gives
 
 
 class SearchPolicy:
@@ -31,12 +28,12 @@ class SearchPolicy:
     def check(self) -> None:
         """Refuse (ValueError) a spec this policy cannot search."""
 
-    def sampler(self) -> BaseSampler:
+    def sampler(self) -> Sampler:
         """The Optuna sampler of the study (repeated studies with other seeds sample other
         points)."""
-        return RandomSampler(seed=self.spec.seeds[0])
+        return random_sampler(self.spec.seeds[0])
 
-    def distributions(self) -> dict[str, BaseDistribution]:
+    def distributions(self) -> Distributions:
         """The distributions of a trial's params; the same for every trial of a study."""
         return dict(QUEUED)
 

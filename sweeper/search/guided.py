@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from sweeper.autotune import GuidelineTuner
 from sweeper.search.base import SearchPolicy
-from sweeper.store import Study
+from sweeper.study.store import Study
 
 
 class GuidelinePolicy(SearchPolicy):

@@ -14,7 +14,7 @@ from optuna.trial import FrozenTrial, TrialState
 from sweeper.axes import Choice, LogUniform, Uniform, ZeroOrLogUniform
 from sweeper.expand import REWARD_FIELDS
 from sweeper.search.base import Counts, SearchPolicy
-from sweeper.store import Claimed, Study, ask
+from sweeper.study.store import Claimed, Study, ask
 
 TPE_STARTUP_TRIALS = 5
 IS_ZERO = "_is_zero"

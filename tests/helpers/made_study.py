@@ -13,7 +13,7 @@ from optuna.trial import TrialState
 from sweeper.expand import expand
 from sweeper.search import policy_for
 from sweeper.spec import parse_spec
-from sweeper.store import create_study, enqueue, open_storage
+from sweeper.study.store import create_study, enqueue, open_storage
 
 Outcome = Callable[[dict[str, Any], int], dict[str, Any]]
 """(reward, seed) -> {"metrics", "diagnostics", optional "state" ("fail"), "curve"}."""

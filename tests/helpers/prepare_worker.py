@@ -7,7 +7,7 @@ import sys
 
 from sweeper.driver import prepare
 from sweeper.spec import load_spec
-from sweeper.store import open_storage
+from sweeper.study.store import open_storage
 
 
 def main() -> None:

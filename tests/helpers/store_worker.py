@@ -8,7 +8,7 @@ import time
 from sweeper.expand import expand
 from sweeper.search import policy_for
 from sweeper.spec import parse_spec
-from sweeper.store import create_study, enqueue, load_study, open_storage
+from sweeper.study.store import create_study, enqueue, load_study, open_storage
 
 N_CONFIGS = 400
 

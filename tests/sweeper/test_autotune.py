@@ -5,7 +5,7 @@ from sweeper.expand import trial_for
 from sweeper.guideline import start_config
 from sweeper.search import policy_for
 from sweeper.spec import parse_spec
-from sweeper.store import create_study, enqueue, fail_waiting, open_storage
+from sweeper.study.store import create_study, enqueue, fail_waiting, open_storage
 
 
 def test_a_training_run_again_after_an_interruption_spends_the_budget_once(tmp_path):

@@ -1,10 +1,10 @@
 """The CLI's bad-input paths: exit code 2, a message naming the file, field or value, nothing
 written. (Sweep-file errors: test_spec.py; report and video of a missing study or trial:
-test_report.py; storage errors: test_store.py.)"""
+test_report.py; storage errors: study/test_store.py.)"""
 
 import pytest
 
-from sweeper.store import load_study, open_storage
+from sweeper.study.store import load_study, open_storage
 from tests.conftest import run_cli
 from tests.helpers.made_study import made_study
 

@@ -13,7 +13,7 @@ import fsspec
 import optuna
 import pytest
 
-from sweeper.store import open_storage
+from sweeper.study.store import open_storage
 from tests.conftest import (
     ROOT,
     S3_SECRET,

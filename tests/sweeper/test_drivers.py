@@ -10,7 +10,7 @@ from collections import Counter
 import optuna
 import pytest
 
-from sweeper.store import open_storage
+from sweeper.study.store import open_storage
 from tests.conftest import PG, ROOT, SWEEPER, run_cli, write_spec
 
 STEPS, CHECKPOINT = 2048, 1024

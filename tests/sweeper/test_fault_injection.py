@@ -11,7 +11,7 @@ from pathlib import Path
 
 import optuna
 
-from sweeper.store import open_storage
+from sweeper.study.store import open_storage
 from tests.conftest import PG, ROOT, SWEEPER, write_spec
 
 STEPS, CHECKPOINT = 6144, 1024

@@ -2,7 +2,7 @@
 
 import optuna
 
-from sweeper.store import open_storage
+from sweeper.study.store import open_storage
 from tests.conftest import run_cli, write_spec
 
 PASSWORD = "pw-must-not-leak-42"

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from sweeper.guideline import RULES
-from sweeper.store import load_study, open_storage
+from sweeper.study.store import load_study, open_storage
 from tests.conftest import ROOT, SWEEPER, free_port, run_cli
 from tests.helpers.made_study import made_study
 

@@ -11,7 +11,7 @@ import pytest
 
 from sweeper import results
 from sweeper.errors import SweeperError
-from sweeper.store import load_study, open_storage
+from sweeper.study.store import load_study, open_storage
 from tests.conftest import run_cli
 from tests.helpers.made_study import made_study
 

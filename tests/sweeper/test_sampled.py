@@ -7,10 +7,10 @@ import optuna
 import pytest
 
 from sweeper.errors import SpecError
-from sweeper.records import record
 from sweeper.search import policy_for
 from sweeper.search.sampled import IS_ZERO
 from sweeper.spec import load_spec, parse_spec
+from sweeper.study.records import record
 
 optuna.logging.set_verbosity(optuna.logging.WARNING)
 SPACE = {

@@ -11,7 +11,7 @@ import time
 import optuna
 
 from envs.models import ARM_EFFORT
-from sweeper.store import open_storage
+from sweeper.study.store import open_storage
 from sweeper.tasks import RAY_MAX_RETRIES
 from tests.conftest import ROOT, SWEEPER, run_cli, write_spec
 

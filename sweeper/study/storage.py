@@ -6,7 +6,7 @@ with serialised transactions, errors that name the database but never its passwo
 tenacity (`transient_retry`), when the database fails in a way that can pass: a dropped
 connection, SQLite's "database is locked", a PostgreSQL serialisation failure or deadlock.
 Other errors are raised at once; after `RETRY_ATTEMPTS` tries or `GIVE_UP_AFTER_S` seconds a
-`StoreError` says which operation gave up and why. The queries of `sweeper.sql` use the same
+`StoreError` says which operation gave up and why. The queries of `sweeper.study.sql` use the same
 decorator. Nothing here subclasses or patches Optuna's classes.
 """
 
@@ -124,12 +124,12 @@ class RetryingStorage(optuna.storages.BaseStorage):
     Reads and attribute or value writes are safe to repeat. Two writes are not, and are
     recognised: a state change whose first try committed before its connection broke finds
     the trial finished on the retry (that counts as done); a study created so finds its name
-    taken (`DuplicatedStudyError`: `sweeper.store.create_or_load` then loads it, as when
+    taken (`DuplicatedStudyError`: `sweeper.study.store.create_or_load` then loads it, as when
     another process created it at the same moment, and reports its spec missing). A retried
     `create_new_trial` whose first try committed leaves one extra RUNNING trial without a
     heartbeat, which stale recovery fails later.
 
-    `rdb` is the RDB storage, whose `engine` `sweeper.sql` queries; calls go to `backend`,
+    `rdb` is the RDB storage, whose `engine` `sweeper.study.sql` queries; calls go to `backend`,
     the cache that Optuna's `get_storage` puts in front of an RDB storage (it keeps finished
     trials, so a sampler's read of the study costs what the new trials cost, not the
     study)."""

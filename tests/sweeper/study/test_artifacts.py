@@ -6,9 +6,9 @@ import optuna
 import pytest
 from optuna.artifacts import get_all_artifact_meta
 
-from sweeper.artifacts import artifact_store, attach_artifacts
 from sweeper.expand import expand
 from sweeper.spec import load_spec
+from sweeper.study.artifacts import artifact_store, attach_artifacts
 from sweeper.trial import run_trial
 from tests.conftest import S3_SECRET, run_cli, write_spec
 

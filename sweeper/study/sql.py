@@ -14,7 +14,7 @@ study's row lock, as Optuna does (on SQLite every transaction is `BEGIN IMMEDIAT
 Reads, and writes that check what they change, are repeated on transient database errors
 (`transient_retry`; `finish` recognises its own earlier commit). `study_lock`, `known_keys`
 and `insert_waiting` are steps of one transaction, which the caller repeats as a whole.
-The read of every trial's record (`study_rows`) is in `sweeper.records`.
+The read of every trial's record (`study_rows`) is in `sweeper.study.records`.
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ from optuna.distributions import BaseDistribution, distribution_to_json
 from sqlalchemy import DateTime, bindparam, text
 from sqlalchemy.engine import Connection
 
-from sweeper.storage import RetryingStorage, transient_retry
+from sweeper.study.storage import RetryingStorage, transient_retry
 
 Storage = RetryingStorage
 Key = tuple[str, int]

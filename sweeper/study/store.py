@@ -1,7 +1,7 @@
 """The study store: one Optuna study per sweep on RDB storage (SQLite file or PostgreSQL).
 
-With `sweeper.sql` (the queries), `sweeper.lease` (claims and heartbeats) and `sweeper.records`
-(trial records) this is the only code that touches Optuna's studies and trials: trial identity
+With `sql` (the queries), `lease` (claims and heartbeats) and `records` (trial records) of this
+package this is the only code that touches Optuna's studies and trials: trial identity
 (config_id, seed), states, enqueue, artifacts. The spec is saved with the study, so everything
 later (resume, status, results) needs only the study name and the storage URL.
 """
@@ -24,20 +24,21 @@ from optuna.distributions import (
 from optuna.trial import FrozenTrial, TrialState
 
 from envs.rewards import DISTANCE_KINDS, EFFORT_MODELS
-from sweeper import sql
 from sweeper.errors import SpecError, StoreError
 from sweeper.expand import TrialConfig
 from sweeper.spec import SweepSpec, parse_spec
-from sweeper.storage import RetryingStorage, open_storage, redact, transient_retry
+from sweeper.study import sql
+from sweeper.study.storage import RetryingStorage, open_storage, redact, transient_retry
 
 optuna.logging.set_verbosity(optuna.logging.WARNING)
 
 Study = optuna.Study  # what other modules annotate a study with
 StoredTrial = FrozenTrial  # a trial as read from the store
 Sampler = optuna.samplers.BaseSampler
+Distributions = dict[str, BaseDistribution]  # a trial's params and their distributions
 WIDE = FloatDistribution(0.0, 1e9)
 # the params of an enqueued (grid or guideline) trial
-QUEUED: dict[str, BaseDistribution] = {
+QUEUED: Distributions = {
     "bonus_weight": WIDE,
     "distance_weight": WIDE,
     "effort_weight": WIDE,
@@ -175,6 +176,11 @@ def _stored_spec(study: optuna.Study) -> dict[str, Any]:
     return study.user_attrs["spec"]
 
 
+def random_sampler(seed: int) -> Sampler:
+    """The sampler of a study whose trials are all enqueued (its seed: the sweep's first)."""
+    return optuna.samplers.RandomSampler(seed=seed)
+
+
 def use_sampler(study: optuna.Study, sampler: Sampler) -> None:
     """Let `sampler` (a search policy's) propose the study's new trials."""
     study.sampler = sampler
@@ -204,7 +210,7 @@ def _opened_as(study: optuna.Study) -> _Opened:
         return _OPENED[study]
     except KeyError:
         raise StoreError(
-            f"study {study.study_name!r} was not opened through sweeper.store "
+            f"study {study.study_name!r} was not opened through sweeper.study.store "
             "(create_study, load_study): its storage is unknown"
         ) from None
 
@@ -408,6 +414,6 @@ def attach_artifacts(
     study: optuna.Study, claimed: Claimed, files: list[str], artifacts_root: str
 ) -> None:
     """Copy a trial's result files into the Optuna artifact store, for optuna-dashboard."""
-    from sweeper import artifacts
+    from sweeper.study import artifacts
 
     artifacts.attach_artifacts(_live(study, claimed), files, artifacts_root)

@@ -13,10 +13,16 @@ from optuna.exceptions import StorageInternalError, UpdateFinishedTrialError
 from optuna.trial import TrialState
 from sqlalchemy import exc as sa_exc
 
-from sweeper import store
 from sweeper.errors import StoreError
-from sweeper.storage import APPLICATION_NAME, RETRY_ATTEMPTS, RetryingStorage, open_storage, redact
-from sweeper.store import load_study
+from sweeper.study import store
+from sweeper.study.storage import (
+    APPLICATION_NAME,
+    RETRY_ATTEMPTS,
+    RetryingStorage,
+    open_storage,
+    redact,
+)
+from sweeper.study.store import load_study
 from tests.conftest import PG, ROOT, run_cli, write_spec
 from tests.helpers.store_worker import N_CONFIGS, value_of
 

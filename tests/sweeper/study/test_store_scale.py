@@ -1,4 +1,4 @@
-"""The store's thin SQL (sweeper.sql) against Optuna's own API, on SQLite and PostgreSQL."""
+"""The store's thin SQL (sweeper.study.sql) against Optuna's own API, on SQLite and PostgreSQL."""
 
 import contextlib
 import time
@@ -8,13 +8,13 @@ import pytest
 from optuna.trial import TrialState
 from sqlalchemy import exc as sa_exc
 
-from sweeper import sql
 from sweeper.expand import expand
-from sweeper.lease import Lease
-from sweeper.records import records, trial_record
 from sweeper.spec import parse_spec
-from sweeper.storage import RetryingStorage
-from sweeper.store import (
+from sweeper.study import sql
+from sweeper.study.lease import Lease
+from sweeper.study.records import records, trial_record
+from sweeper.study.storage import RetryingStorage
+from sweeper.study.store import (
     counts,
     create_study,
     enqueue,

@@ -21,8 +21,8 @@ from typing import Any
 
 import optuna
 
-from sweeper import sql
-from sweeper.store import Claimed, enqueue_rows, finish, storage_of, study_id
+from sweeper.study import sql
+from sweeper.study.store import Claimed, enqueue_rows, finish, storage_of, study_id
 
 DEFAULT_STALE_AFTER_S = 60.0
 DRIVER_PREFIX = "sweeper:driver:"

@@ -2,9 +2,9 @@
 
 A record is a plain dict (number, state, config_id, seed, params, objective, metrics,
 diagnostics, ...); `records` reads every trial's in four queries over Optuna's RDB schema
-(`trials`, `trial_values`, `trial_user_attributes`, `trial_params`; see `sweeper.sql`)
-instead of loading Optuna's full trials. Part of the store layer with `sweeper.store`,
-`sweeper.storage`, `sweeper.sql` and `sweeper.lease`.
+(`trials`, `trial_values`, `trial_user_attributes`, `trial_params`; see `sweeper.study.sql`)
+instead of loading Optuna's full trials. Part of the store layer with `sweeper.study.store`,
+`sweeper.study.storage`, `sweeper.study.sql` and `sweeper.study.lease`.
 """
 
 from __future__ import annotations
@@ -18,8 +18,8 @@ from optuna.distributions import BaseDistribution, json_to_distribution
 from optuna.trial import FrozenTrial
 from sqlalchemy import bindparam, text
 
-from sweeper.storage import RetryingStorage, transient_retry
-from sweeper.store import storage_of, study_id
+from sweeper.study.storage import RetryingStorage, transient_retry
+from sweeper.study.store import storage_of, study_id
 
 RECORD_ATTRS = (
     "config_id",

@@ -1,0 +1,78 @@
+"""The layering the README describes: Optuna behind the study package, no import cycles."""
+
+import ast
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGES = ("envs", "sweeper")
+# Optuna's storage, studies and trials only in sweeper/study/; its samplers in the sampled
+# search policy (random/TPE is an Optuna sampler); its dashboard in the `dashboard` command
+MAY_IMPORT_OPTUNA = ("sweeper/study/", "sweeper/search/sampled.py", "sweeper/cli/read.py")
+
+
+def modules() -> dict[str, Path]:
+    """Every module of the packages by dotted name (a package by its own name)."""
+    out = {}
+    for package in PACKAGES:
+        for path in sorted((ROOT / package).rglob("*.py")):
+            parts = path.relative_to(ROOT).with_suffix("").parts
+            out[".".join(parts[:-1] if parts[-1] == "__init__" else parts)] = path
+    return out
+
+
+def top_level_imports(path: Path) -> list[tuple[str, list[str]]]:
+    """(module, names) of the imports that run when the module is imported: not those inside
+    functions or under `if TYPE_CHECKING`."""
+    tree = ast.parse(path.read_text())
+    found = []
+    for node in tree.body:
+        if isinstance(node, ast.Import):
+            found += [(a.name, []) for a in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            found.append((node.module, [a.name for a in node.names]))
+    return found
+
+
+def test_only_the_study_package_and_the_sampler_policy_import_optuna():
+    offenders = []
+    for name, path in modules().items():
+        rel = path.relative_to(ROOT).as_posix()
+        for node in ast.walk(ast.parse(path.read_text())):
+            imported = []
+            if isinstance(node, ast.Import):
+                imported = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.module:
+                imported = [node.module]
+            if any(m.split(".")[0] in ("optuna", "optuna_dashboard") for m in imported):
+                if not rel.startswith(MAY_IMPORT_OPTUNA):
+                    offenders.append(f"{rel}:{node.lineno}")
+    assert not offenders, f"Optuna imported outside sweeper/study/: {offenders}"
+
+
+def test_the_packages_import_each_other_without_cycles():
+    known = modules()
+    graph: dict[str, set[str]] = {}
+    for name, path in known.items():
+        edges = set()
+        for module, names in top_level_imports(path):
+            submodules = {f"{module}.{n}" for n in names} & known.keys()
+            # `from pkg import submodule` imports the submodule, else the module itself
+            edges |= (submodules or ({module} & known.keys())) - {name}
+        graph[name] = edges
+
+    cycles = []
+    state: dict[str, int] = {}  # 1: on the current path, 2: done
+
+    def visit(node: str, path: list[str]) -> None:
+        state[node] = 1
+        for nxt in sorted(graph[node]):
+            if state.get(nxt) == 1:
+                cycles.append(path[path.index(nxt) :] + [nxt])
+            elif nxt not in state:
+                visit(nxt, path + [nxt])
+        state[node] = 2
+
+    for node in sorted(graph):
+        if node not in state:
+            visit(node, [node])
+    assert not cycles, " ; ".join(" -> ".join(c) for c in cycles)
