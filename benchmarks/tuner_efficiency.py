@@ -547,7 +547,7 @@ def run_all(pending: list[Unit], args: argparse.Namespace) -> None:
         sys.exit(130)
 
 
-def main() -> None:
+def parse_args() -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", action="store_true", help="merge into --out and print it")
     parser.add_argument("--out", type=Path, default=RESULTS, help="the results file")
@@ -575,6 +575,11 @@ def main() -> None:
                 parser.error(f"{name}: {value!r} is not one of {', '.join(valid)}")
     if args.budget < 1 or args.reps < 1 or args.workers < 1:
         parser.error("--budget, --reps and --workers are at least 1")
+    return args
+
+
+def main() -> None:
+    args = parse_args()
     if args.table:
         print(table(read_results(args.out, None)))
         return
