@@ -46,7 +46,7 @@ def successes(runs: list[dict], model: str, effort: str, seed: int, steps: int,
     }
 
 
-def main() -> None:
+def parse_args() -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--model", default="arm")
     parser.add_argument("--efforts", default="dc,jac,ctc,ejk")
@@ -54,7 +54,11 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--json", action="store_true")
-    args = parser.parse_args()
+    return parser.parse_args()
+
+
+def main() -> None:
+    args = parse_args()
     from envs.models import BUILTIN
     from envs.rewards import AUTHORS_EFFORT
 

@@ -49,99 +49,31 @@ import signal
 import statistics
 import sys
 import time
-from collections.abc import Iterator
-from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import yaml
+from tuner_results import (  # noqa: E402
+    METHODS,
+    STARTS,
+    merge,
+    read_results,
+    record,
+    shown,
+    stored,
+    summary,
+    table,
+)
+from tuner_tasks import DEFAULT_TASKS, TASKS, starts  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent
 RESULTS = ROOT / "results" / "tuner_efficiency.json"
 SPACE = ROOT / "tuner_space.yaml"
 STATE = ROOT.parent / "runs" / "bench" / "tuner"
-METHODS = ("guideline", "random", "tpe")
 NOT_RUN = "not run"  # the reason of a trial failed without training (stop_at reached)
-
-
-@dataclass(frozen=True)
-class Task:
-    """What a task's trainings get: steps (from the learning benchmarks, with a margin), the
-    target of its main metric, evaluation episodes, options."""
-
-    steps: int
-    target: float
-    why: str
-    episodes: int = 5
-    task_kwargs: dict[str, Any] = field(default_factory=dict)
-
-
-TASKS = {
-    "pointing": Task(
-        400_000, 0.9, "90% at 213k-266k steps (learn_core_tasks, 3 seeds; one at 86% at 370k)"
-    ),
-    "choice_reaction": Task(320_000, 0.9, "90% at 160k-213k steps (learn_core_tasks, 3 seeds)"),
-    "tracking": Task(1_000_000, 0.8, "time inside 0.87-0.90 after 1M steps (learn_core_tasks)"),
-    "remote_control": Task(
-        1_250_000,
-        0.9,
-        "distance + bonus: 70% at 0.75M-1M, 100% at 1.25M steps (learn_case_studies, seed 0); "
-        "10 evaluation episodes as the paper's case study (one trial each)",
-        episodes=10,
-    ),
-    "typing": Task(
-        1_750_000,
-        0.9,
-        "CER 7% at 1.75M steps with the case study's practice options (learn_case_studies); "
-        "not in the default tasks: ~20 min per training",
-        task_kwargs={
-            "keys_per_episode": 5,
-            "keyboard_jitter": 0.03,
-            "stop_at_mistake": False,
-            "rest_between_keys": 1.0,
-        },
-    ),
-}
-DEFAULT_TASKS = ("pointing", "choice_reaction", "tracking", "remote_control")
-STARTS = ("no_bonus", "no_distance", "effort_dominates", "bonus_mismatched", "weak_distance")
-
-
-def starts(task: str) -> dict[str, dict[str, Any]]:
-    """The failing starts of the guideline tuner: the guidelines' own start (exponential distance
-    w=1 + the task's bonus, no effort) with one of the paper's failures put in.
-
-    - no_bonus: distance only (the arm hovers near the target, touches without pressing);
-    - no_distance: bonus only (nothing guides the arm);
-    - effort_dominates: + JAC effort x 10 (the arm freezes);
-    - bonus_mismatched: the other bonus kind's weight: 0.5 for a bonus that ends a trial
-      (pointing, choice reaction, typing), 8 for one earned every step (tracking, remote
-      control);
-    - weak_distance: distance x 0.1 with JAC effort x 1 (the paper: small distance weights
-      with JAC/CTC fail; G5 must restore the distance while lowering the effort).
-    """
-    from sweeper.guideline import GuidelineParams, bonus_ends_trial, start_config
-
-    params = GuidelineParams()
-    base = start_config(task, params)
-    one_shot = bonus_ends_trial(task)
-    return {
-        "no_bonus": {**base, "bonus_weight": 0.0},
-        "no_distance": {**base, "distance_weight": 0.0},
-        "effort_dominates": {**base, "effort_model": "jac", "effort_weight": 10.0},
-        "bonus_mismatched": {
-            **base,
-            "bonus_weight": params.bonus_per_step if one_shot else params.bonus_one_shot,
-        },
-        "weak_distance": {
-            **base,
-            "distance_weight": 0.1,
-            "effort_model": "jac",
-            "effort_weight": 1.0,
-        },
-    }
 
 
 @dataclass(frozen=True)
@@ -216,7 +148,7 @@ def trainings_to_target(rows: list[Any], target: float) -> int | None:
     return None
 
 
-def finished(study: Any, spec: Any, target: float) -> bool:
+def finished(study: Any, unit: Unit, budget: int, target: float) -> bool:
     """Whether a unit's study has ended: the guidelines decided to stop, or random/TPE spent
     the budget or reached the target, with no trial left to run."""
     from sweeper.study.store import best_value, counts
@@ -224,13 +156,11 @@ def finished(study: Any, spec: Any, target: float) -> bool:
     c = counts(study)
     if c["waiting"] or c["running"]:
         return False
-    if spec.search == "guideline":
+    if unit.method == "guideline":
         decisions = study.user_attrs.get("decisions", [])
         return bool(decisions) and decisions[-1]["guideline"] == "stop"
     best = best_value(study)
-    return c["complete"] + c["pruned"] >= (spec.budget or 0) or (
-        best is not None and best >= target
-    )
+    return c["complete"] + c["pruned"] >= budget or (best is not None and best >= target)
 
 
 def outcome(unit: Unit, args: argparse.Namespace) -> dict[str, Any] | None:
@@ -247,7 +177,7 @@ def outcome(unit: Unit, args: argparse.Namespace) -> dict[str, Any] | None:
         return None
     study, _ = load_study(spec.study, storage)
     target = TASKS[unit.task].target
-    if not finished(study, spec, target):
+    if not finished(study, unit, args.budget, target):
         return None
     rows = trials(study)
     result: dict[str, Any] = {"trainings": trainings_to_target(rows, target), "rows": rows}
@@ -286,168 +216,16 @@ def describe(unit: Unit, rows: list[Any]) -> list[str]:
 # ------------------------------------------------------------------------------------ results
 
 
-def shown(v: int | None) -> str:
-    """A count of trainings, '—' for not within the budget."""
-    return "—" if v is None else str(v)
-
-
-@contextmanager
-def locked(path: Path) -> Iterator[None]:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path.with_suffix(".lock"), "w") as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)
-        yield
-
-
-def read_results(path: Path, budget: int | None) -> dict[str, Any]:
-    """The stored results (empty for a new file); refuses a file of another format, or of
-    another budget than `budget` (None: any)."""
-    if not path.exists():
-        if budget is None:
-            raise SystemExit(f"{path}: no results yet (run with --json)")
-        return {"budget": budget, "tasks": {}}
-    out = json.loads(path.read_text())
-    if "tasks" not in out or "budget" not in out:
-        raise SystemExit(f"{path}: not results of this benchmark's format; give another --out")
-    if budget is not None and out["budget"] != budget:
-        raise SystemExit(
-            f"{path} holds results with budget {out['budget']}, this run has --budget {budget}; "
-            "give the same budget or another --out"
-        )
-    return out
-
-
-def task_entry(out: dict[str, Any], task: str, args: argparse.Namespace) -> dict[str, Any]:
-    """A task's results, made with its settings; refuses results of other steps."""
+def settings(task: str, args: argparse.Namespace) -> dict[str, Any]:
+    """What a task's results were measured with (stored with them)."""
     from envs.tasks.declarations import declaration
 
-    steps, spec = steps_of(task, args), TASKS[task]
-    entry = out["tasks"].setdefault(
-        task,
-        {
-            "steps": steps,
-            "target": spec.target,
-            "metric": declaration(task).main_metric,
-            "episodes": spec.episodes,
-        },
-    )
-    if entry["steps"] != steps:
-        raise SystemExit(
-            f"results for {task} were measured with {entry['steps']} steps per training, this "
-            f"run trains {steps}; give the same --steps or another --out"
-        )
-    return entry
-
-
-def stored(out: dict[str, Any], unit: Unit) -> bool:
-    entry = out["tasks"].get(unit.task, {}).get(unit.method, {})
-    if unit.method == "guideline":
-        return unit.key in entry.get("starts", {})
-    return int(unit.key) in entry.get("seeds", [])
-
-
-def record(
-    out: dict[str, Any], unit: Unit, result: dict[str, Any], args: argparse.Namespace
-) -> None:
-    """Put a finished unit into the results `out` and update the summary."""
-    entry = task_entry(out, unit.task, args)
-    if unit.method == "guideline":
-        g = entry.setdefault("guideline", {"starts": {}, "traces": {}, "rewards": {}})
-        g["starts"][unit.key] = result["trainings"]
-        g["traces"][unit.key] = result["trace"]
-        g["rewards"][unit.key] = result["reward"]
-    else:
-        m = entry.setdefault(unit.method, {"trainings": [], "seeds": []})
-        by_seed = dict(zip(m["seeds"], m["trainings"]))
-        by_seed[int(unit.key)] = result["trainings"]
-        m["seeds"] = sorted(by_seed)
-        m["trainings"] = [by_seed[s] for s in m["seeds"]]
-    out["summary"] = summary(out)
-
-
-def merge(path: Path, unit: Unit, result: dict[str, Any], args: argparse.Namespace) -> None:
-    """Add a finished unit to the results file: under its lock, replaced in one step."""
-    with locked(path):
-        out = read_results(path, args.budget)
-        record(out, unit, result, args)
-        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-        tmp.write_text(json.dumps(out, indent=1) + "\n")
-        os.replace(tmp, path)
-
-
-def summary(out: dict[str, Any]) -> dict[str, Any]:
-    """Pooled medians over every (task, start) and (task, repetition), a miss counting as
-    budget + 1, the guideline's share of starts that succeeded, and the issue's two checks."""
-    miss = out["budget"] + 1
-    pooled: dict[str, list[int | None]] = {m: [] for m in METHODS}
-    for entry in out["tasks"].values():
-        pooled["guideline"] += list(entry.get("guideline", {}).get("starts", {}).values())
-        for m in ("random", "tpe"):
-            pooled[m] += entry.get(m, {}).get("trainings", [])
-    s: dict[str, Any] = {"miss_counts_as": miss}
-    for m, values in pooled.items():
-        if values:
-            s[m] = {
-                "median": statistics.median(miss if v is None else v for v in values),
-                "runs": len(values),
-                "succeeded": sum(v is not None for v in values),
-            }
-    g = s.get("guideline")
-    if g:
-        g["success_share"] = round(g["succeeded"] / g["runs"], 3)
-        s["guideline_succeeds_from_90_percent"] = g["success_share"] >= 0.9
-        for m in ("random", "tpe"):
-            if m in s:
-                s[f"guideline_at_most_half_of_{m}"] = g["median"] <= s[m]["median"] / 2
-    return s
-
-
-def table(out: dict[str, Any]) -> str:
-    """The README table: a row per start of the guideline tuner (then random and TPE search),
-    a column per task; the pooled medians below it."""
-    b, tasks = out["budget"], out["tasks"]
-
-    def listed(counts: list[int | None]) -> str:
-        if not counts:
-            return ""
-        med = statistics.median(b + 1 if v is None else v for v in counts)
-        return f"{', '.join(shown(v) for v in counts)} (median {med:g})"
-
-    def head(task: str, e: dict[str, Any]) -> str:
-        target = f"{e['metric'].replace('_', ' ')} >= {e['target']:g}"
-        n = e["steps"]
-        steps = f"{n / 1e6:g}M" if n >= 1_000_000 else f"{n / 1000:g}k"
-        return f"{task.replace('_', ' ')} ({target}, {steps} steps)"
-
-    rows = [
-        "| guideline tuner from | " + " | ".join(head(t, e) for t, e in tasks.items()) + " |",
-        "| --- |" + " --- |" * len(tasks),
-    ]
-    for start in STARTS:
-        cells = [e.get("guideline", {}).get("starts", {}) for e in tasks.values()]
-        if any(start in c for c in cells):
-            rows.append(
-                f"| {start} | "
-                + " | ".join(shown(c[start]) if start in c else "" for c in cells)
-                + " |"
-            )
-    for m, label in (("random", "random search"), ("tpe", "TPE")):
-        cells = [e.get(m, {}).get("trainings", []) for e in tasks.values()]
-        if any(cells):
-            rows.append(f"| {label} | " + " | ".join(listed(c) for c in cells) + " |")
-    s = out.get("summary") or summary(out)
-    notes = [f"Trainings to the target; — = not within the budget of {b} (counted as {b + 1})."]
-    if "guideline" in s:
-        g = s["guideline"]
-        line = (
-            f"Pooled medians: guideline {g['median']:g} over {g['runs']} starts "
-            f"({g['succeeded']} of {g['runs']} within the budget)"
-        )
-        for m in ("random", "tpe"):
-            if m in s:
-                line += f", {m} {s[m]['median']:g} over {s[m]['runs']} runs"
-        notes.append(line + ".")
-    return "\n".join([*rows, "", *notes])
+    return {
+        "steps": steps_of(task, args),
+        "target": TASKS[task].target,
+        "metric": declaration(task).main_metric,
+        "episodes": TASKS[task].episodes,
+    }
 
 
 # ---------------------------------------------------------------------------------- running
@@ -493,7 +271,7 @@ def run_unit(unit: Unit, args: argparse.Namespace) -> None:
             say(line)
         say(f"{name}: {shown(result['trainings'])} trainings to the target")
         if args.json:
-            merge(args.out, unit, result, args)
+            merge(args.out, args.budget, unit, result, settings(unit.task, args))
 
 
 def units(args: argparse.Namespace) -> list[Unit]:
@@ -598,7 +376,7 @@ def main() -> None:
             continue
         say(f"{name}: finished before: {shown(result['trainings'])} trainings to the target")
         if args.json:
-            merge(args.out, unit, result, args)
+            merge(args.out, args.budget, unit, result, settings(unit.task, args))
     say(f"{len(pending)} units to run, {args.workers} at a time; studies in {args.state}")
     run_all(pending, args)
 
@@ -608,7 +386,7 @@ def main() -> None:
         for unit in units(args):
             result = outcome(unit, args)
             if result is not None:
-                record(out, unit, result, args)
+                record(out, unit, result, settings(unit.task, args))
     wanted = {t: out["tasks"][t] for t in args.tasks if t in out["tasks"]}
     for task, entry in wanted.items():
         for start, text in entry.get("guideline", {}).get("traces", {}).items():

@@ -13,11 +13,9 @@ from typing import TYPE_CHECKING, Any
 if not os.environ.get("DISPLAY"):
     os.environ.setdefault("MUJOCO_GL", "egl")
 
-import gymnasium as gym
-
 from envs.errors import EnvConfigError
 from envs.rewards import RewardConfig
-from envs.tasks.declarations import BUILTIN, env_class
+from envs.tasks.declarations import env_class, register_gym_ids
 
 if TYPE_CHECKING:
     from envs.models import ArmModel
@@ -52,12 +50,6 @@ def load_model(model: str | dict | ArmModel) -> ArmModel:
     return load(model)
 
 
-def _register() -> None:
-    for d in BUILTIN.values():
-        if d.gym_id not in gym.registry:
-            gym.register(d.gym_id, entry_point=d.entry_point)
-
-
-_register()
+register_gym_ids()
 
 __all__ = ["EnvConfigError", "RewardConfig", "load_model", "make", "task_class"]

@@ -19,7 +19,7 @@ import ray
 
 from sweeper.expand import trial_for
 from sweeper.search import SearchPolicy, policy_for
-from sweeper.spec import SweepSpec
+from sweeper.spec import SweepSpec, check_same_spec
 from sweeper.study import artifacts
 from sweeper.study.lease import DEFAULT_STALE_AFTER_S, Lease
 from sweeper.study.store import (
@@ -27,7 +27,6 @@ from sweeper.study.store import (
     Study,
     attach_artifacts,
     best_value,
-    check_same_spec,
     counts,
     create_or_load,
     enqueue,
@@ -303,9 +302,9 @@ def submit(
 def prepare(spec: SweepSpec, url: str, extend: bool = False) -> Study:
     """The study of `spec` in the storage, created or checked against the stored spec (and
     extended with `extend`), with its search policy's first trials enqueued."""
+    policy = policy_for(spec)
     storage = open_storage(url)
     artifacts.check_writable(spec.artifacts)
-    policy = policy_for(spec)
     study, old = create_or_load(spec, storage, policy.sampler())
     if old is not None:
         check_same_spec(old, spec, extend)

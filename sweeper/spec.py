@@ -184,13 +184,6 @@ class SweepSpec(Strict):
         _check_hyperparameters(self.train)
         return self
 
-    @model_validator(mode="after")
-    def _search(self) -> SweepSpec:
-        from sweeper.search import policy_for  # the policies build on the spec
-
-        policy_for(self).check()
-        return self
-
     @property
     def declaration(self) -> TaskDeclaration | None:
         """The task's declaration (None for an env that declares nothing)."""
@@ -322,9 +315,7 @@ def _format(path: str, text: str, error: dict) -> str:
     return f"{where}: {field}: {message} (got {value!r})"
 
 
-def parse_spec(
-    data: Any, path: str = "<spec>", text: str = "", stored: bool = False
-) -> SweepSpec:
+def parse_spec(data: Any, path: str = "<spec>", text: str = "", stored: bool = False) -> SweepSpec:
     """Validate a mapping into a `SweepSpec`, raising `SpecError` with file, line and field;
     `stored`: a study's spec, checked in full when it was submitted."""
     if not isinstance(data, dict):
@@ -338,6 +329,25 @@ def parse_spec(
         for error in exc.errors():
             lines.setdefault(".".join(_field_path(error)[:2]), _format(path, text, error))
         raise SpecError("; ".join(list(lines.values())[:3])) from None
+
+
+def check_same_spec(old: SweepSpec, new: SweepSpec, extend: bool) -> None:
+    """Refuse a different spec under an existing study name, unless --extend only adds to it."""
+    a, b = old.model_dump(mode="json"), new.model_dump(mode="json")
+    # where the study is stored is not part of the experiment
+    differ = sorted(k for k in a if a[k] != b[k] and k != "storage")
+    if not differ:
+        return
+    growable = {"reward", "seeds"}
+    if extend and set(differ) <= growable:
+        return
+    shown = "; ".join(f"{k}: stored {a[k]!r}, file {b[k]!r}" for k in differ)
+    hint = (
+        "use --extend to add grid points or seeds"
+        if set(differ) <= growable
+        else "use a new study name (only reward axes and seeds can be extended)"
+    )
+    raise SpecError(f"study {new.study!r} exists with a different spec ({shown}); {hint}")
 
 
 def load_spec(path: str | Path) -> SweepSpec:

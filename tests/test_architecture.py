@@ -20,12 +20,20 @@ def modules() -> dict[str, Path]:
     return out
 
 
-def top_level_imports(path: Path) -> list[tuple[str, list[str]]]:
-    """(module, names) of the imports that run when the module is imported: not those inside
-    functions or under `if TYPE_CHECKING`."""
+def imports(path: Path) -> list[tuple[str, list[str]]]:
+    """(module, names) of every import in the module, those inside functions too (a deferred
+    import is still a dependency), but not those under `if TYPE_CHECKING` (annotations only)."""
     tree = ast.parse(path.read_text())
+    typing_only = {
+        id(inner)
+        for node in ast.walk(tree)
+        if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test)
+        for inner in ast.walk(node)
+    }
     found = []
-    for node in tree.body:
+    for node in ast.walk(tree):
+        if id(node) in typing_only:
+            continue
         if isinstance(node, ast.Import):
             found += [(a.name, []) for a in node.names]
         elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
@@ -35,7 +43,7 @@ def top_level_imports(path: Path) -> list[tuple[str, list[str]]]:
 
 def test_only_the_study_package_and_the_sampler_policy_import_optuna():
     offenders = []
-    for name, path in modules().items():
+    for path in modules().values():
         rel = path.relative_to(ROOT).as_posix()
         for node in ast.walk(ast.parse(path.read_text())):
             imported = []
@@ -54,7 +62,7 @@ def test_the_packages_import_each_other_without_cycles():
     graph: dict[str, set[str]] = {}
     for name, path in known.items():
         edges = set()
-        for module, names in top_level_imports(path):
+        for module, names in imports(path):
             submodules = {f"{module}.{n}" for n in names} & known.keys()
             # `from pkg import submodule` imports the submodule, else the module itself
             edges |= (submodules or ({module} & known.keys())) - {name}

@@ -109,14 +109,22 @@ REMOTE_CONTROL = TaskDeclaration(
     },
     goal="the car parked inside the target area, every step",
     episode="10 s, no early termination",
-    observation="joystick knob − fingertip, tilt, tilt velocity, target − car, car velocity, "
-    "time",
+    observation="joystick knob − fingertip, tilt, tilt velocity, target − car, car velocity, time",
     entry_point="envs.tasks.remote_control:RemoteControlEnv",
 )
 BUILTIN: dict[str, TaskDeclaration] = {
     d.name: d for d in (POINTING, TRACKING, CHOICE_REACTION, TYPING, REMOTE_CONTROL)
 }
 BY_GYM_ID = {d.gym_id: d for d in BUILTIN.values()}
+
+
+def register_gym_ids() -> None:
+    """Register the built-in tasks' gymnasium ids (hci/...), once."""
+    import gymnasium as gym
+
+    for d in BUILTIN.values():
+        if d.gym_id not in gym.registry:
+            gym.register(d.gym_id, entry_point=d.entry_point)
 
 
 def env_class(task: str) -> Any:
@@ -128,8 +136,7 @@ def env_class(task: str) -> Any:
         return load_entry_point(task)
     import gymnasium as gym
 
-    import envs  # noqa: F401  (registers the hci/ ids)
-
+    register_gym_ids()
     if task not in gym.registry:
         raise unknown_name("task", task, BUILTIN)
     entry = gym.spec(task).entry_point

@@ -51,7 +51,7 @@ def validate(file: str) -> None:
     """Check a sweep file and print its expansion (configs, seeds, trials, total steps)."""
     try:
         spec = load_spec(file)
-        policy = policy_for(spec)
+        policy = policy_for(spec, file)
         first = policy.first_trials()
         info = summary(spec, first, policy.planned(first))
     except SweeperError as exc:
@@ -95,6 +95,7 @@ def submit(
         fail(SweeperError("give --address (driver here) or --cluster (driver on the cluster)"))
     try:
         spec = load_spec(file)
+        policy_for(spec, file)  # before anything is written
         if cluster:
             from sweeper.service import submit_job
 

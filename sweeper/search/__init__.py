@@ -1,11 +1,12 @@
 """Search policies (grid, random, TPE, the guidelines) behind one interface, `SearchPolicy`.
 
-`policy_for` is the only code that reads a spec's `search`; the driver, `validate` and the
-spec's checks ask the policy it returns.
+`policy_for` is the only code that reads a spec's `search`; the driver and `validate` ask the
+policy it returns, which also judges whether it can search the spec.
 """
 
 from __future__ import annotations
 
+from sweeper.errors import SpecError
 from sweeper.search.base import Counts, SearchPolicy
 from sweeper.search.grid import GridPolicy
 from sweeper.search.guided import GuidelinePolicy
@@ -17,9 +18,15 @@ POLICIES: dict[str, type[SearchPolicy]] = {
 }
 
 
-def policy_for(spec: SweepSpec) -> SearchPolicy:
-    """The search policy that `spec.search` names."""
-    return POLICIES[spec.search](spec)
+def policy_for(spec: SweepSpec, where: str = "the sweep") -> SearchPolicy:
+    """The search policy that `spec.search` names; SpecError, naming `where` (the sweep file),
+    when it cannot search this spec (a distribution in a grid, random search without budget)."""
+    policy = POLICIES[spec.search](spec)
+    try:
+        policy.check()
+    except ValueError as exc:
+        raise SpecError(f"{where}: {exc}") from None
+    return policy
 
 
 __all__ = [

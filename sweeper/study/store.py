@@ -23,8 +23,8 @@ from optuna.distributions import (
 )
 from optuna.trial import FrozenTrial, TrialState
 
-from envs.rewards import DISTANCE_KINDS, EFFORT_MODELS
-from sweeper.errors import SpecError, StoreError
+from envs.rewards import NAME_FIELDS, WEIGHT_FIELDS
+from sweeper.errors import StoreError
 from sweeper.expand import TrialConfig
 from sweeper.spec import SweepSpec, parse_spec
 from sweeper.study import sql
@@ -39,11 +39,8 @@ Distributions = dict[str, BaseDistribution]  # a trial's params and their distri
 WIDE = FloatDistribution(0.0, 1e9)
 # the params of an enqueued (grid or guideline) trial
 QUEUED: Distributions = {
-    "bonus_weight": WIDE,
-    "distance_weight": WIDE,
-    "effort_weight": WIDE,
-    "distance_kind": CategoricalDistribution(DISTANCE_KINDS),
-    "effort_model": CategoricalDistribution(EFFORT_MODELS),
+    **{f: WIDE for f in WEIGHT_FIELDS},
+    **{f: CategoricalDistribution(names) for f, names in NAME_FIELDS.items()},
     "seed": IntDistribution(-(2**31), 2**31),
 }
 Reporter = Callable[[int, float], bool]  # (step, value) -> whether to prune
@@ -184,25 +181,6 @@ def random_sampler(seed: int) -> Sampler:
 def use_sampler(study: optuna.Study, sampler: Sampler) -> None:
     """Let `sampler` (a search policy's) propose the study's new trials."""
     study.sampler = sampler
-
-
-def check_same_spec(old: SweepSpec, new: SweepSpec, extend: bool) -> None:
-    """Refuse a different spec under an existing study name, unless --extend only adds to it."""
-    a, b = old.model_dump(mode="json"), new.model_dump(mode="json")
-    # where the study is stored is not part of the experiment
-    differ = sorted(k for k in a if a[k] != b[k] and k != "storage")
-    if not differ:
-        return
-    growable = {"reward", "seeds"}
-    if extend and set(differ) <= growable:
-        return
-    shown = "; ".join(f"{k}: stored {a[k]!r}, file {b[k]!r}" for k in differ)
-    hint = (
-        "use --extend to add grid points or seeds"
-        if set(differ) <= growable
-        else "use a new study name (only reward axes and seeds can be extended)"
-    )
-    raise SpecError(f"study {new.study!r} exists with a different spec ({shown}); {hint}")
 
 
 def _opened_as(study: optuna.Study) -> _Opened:

@@ -111,7 +111,9 @@ def test_a_bad_distribution_names_the_field_the_value_and_the_fix(axis, expected
 
 def test_grid_search_refuses_zero_or_loguniform():
     with pytest.raises(SpecError, match="search: random or tpe"):
-        parse_spec({"study": "x", "reward": {"bonus_weight": {"zero_or_loguniform": [1, 5]}}})
+        policy_for(
+            parse_spec({"study": "x", "reward": {"bonus_weight": {"zero_or_loguniform": [1, 5]}}})
+        )
 
 
 def test_the_tuner_benchmarks_space_is_the_papers_whole_space():

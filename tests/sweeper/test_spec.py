@@ -1,9 +1,14 @@
+import dataclasses
+
 import pytest
 import yaml
 
+from envs.rewards import RewardConfig
+from sweeper.axes import RewardSpace
 from sweeper.errors import SpecError
 from sweeper.expand import expand
-from sweeper.spec import load_spec, parse_spec
+from sweeper.search import policy_for
+from sweeper.spec import check_same_spec, load_spec, parse_spec
 from tests.conftest import run_cli, write_spec
 
 BAD = {
@@ -84,10 +89,11 @@ def test_defaults_follow_the_paper():
 
 
 def test_random_search_needs_budget():
-    with pytest.raises(SpecError, match="budget"):
-        parse_spec(
-            {"study": "x", "search": "tpe", "reward": {"bonus_weight": {"loguniform": [1, 50]}}}
-        )
+    spec = parse_spec(
+        {"study": "x", "search": "tpe", "reward": {"bonus_weight": {"loguniform": [1, 50]}}}
+    )
+    with pytest.raises(SpecError, match="x.yaml: budget: search 'tpe' needs a number"):
+        policy_for(spec, "x.yaml")
 
 
 def test_validate_prints_expansion(tmp_path):
@@ -128,3 +134,25 @@ def test_options_of_an_added_task_are_checked():
     assert parse_spec({"study": "x", "task": task, "task_kwargs": {"radius": 0.1}})
     with pytest.raises(SpecError, match="did you mean 'radius'"):
         parse_spec({"study": "x", "task": task, "task_kwargs": {"radus": 0.1}})
+
+
+def test_a_stored_spec_is_changed_only_by_extending_its_grid_or_seeds():
+    base = {"study": "x", "reward": {"bonus_weight": [8]}, "seeds": 2}
+    old = parse_spec(base)
+    check_same_spec(old, parse_spec({**base, "storage": "sqlite:///elsewhere.db"}), False)
+    more = parse_spec({**base, "reward": {"bonus_weight": [8, 16]}, "seeds": 3})
+    with pytest.raises(SpecError, match="use --extend to add grid points or seeds"):
+        check_same_spec(old, more, extend=False)
+    check_same_spec(old, more, extend=True)
+    other_task = parse_spec({**base, "task": "tracking"})
+    for extend in (False, True):
+        with pytest.raises(
+            SpecError, match=r"task: stored 'pointing', file 'tracking'.*new study"
+        ):
+            check_same_spec(old, other_task, extend)
+
+
+def test_the_reward_space_has_the_reward_config_s_fields_and_defaults():
+    config = RewardConfig()
+    space = {name: f.default for name, f in RewardSpace.model_fields.items()}
+    assert space == {f.name: getattr(config, f.name) for f in dataclasses.fields(RewardConfig)}
