@@ -12,7 +12,8 @@ the trainer's own wall time inside the workers, per trial (Ray dispatch, store, 
 speedup_2_vs_1: wall time of 2 trainings of >= 30 s run one at a time over the same 2 run two
 at a time (local Ray, one CPU per trial); hardware_speedup_2_vs_1: the same two trainings
 without the sweeper, in two plain processes, the machine's own ceiling; speedup_efficiency:
-the first over the second (the plain and the swept runs interleaved in the same run).
+the first over the second (the plain and the swept runs interleaved in each of --rounds rounds;
+the medians are reported, and each round's efficiency in speedup_efficiency_rounds).
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import statistics
 import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -91,6 +93,7 @@ def main() -> None:
     parser.add_argument("--short-steps", type=int, default=20_000)
     parser.add_argument("--trials", type=int, default=6)
     parser.add_argument("--long-steps", type=int, default=150_000)
+    parser.add_argument("--rounds", type=int, default=3, help="interleaved 1-vs-2 rounds")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
@@ -117,27 +120,34 @@ def main() -> None:
         def jobs(tag: str) -> list[tuple]:
             return [(long, t.reward, 0, root / f"{tag}{i}") for i, t in enumerate(expand(long))]
 
-        # sweep and plain processes interleaved, 1 at a time then 2: drift hits both alike
+        # sweep and plain processes interleaved, 1 at a time then 2, in each round: drift hits
+        # both alike; the median round is reported (this VM's speed varies from run to run)
+        rounds = []
         with ProcessPoolExecutor(2) as pool:
-            start = time.perf_counter()
-            for job in jobs("raw_serial"):
-                pool.submit(run_trial, *job).result()
-            raw_one = time.perf_counter() - start
-            one, _ = sweep_wall(spec_for(root, "serial", args.long_steps, 2), 1)
-            start = time.perf_counter()
-            list(pool.map(run_trial, *zip(*jobs("raw_parallel"))))
-            raw_two = time.perf_counter() - start
-            two, _ = sweep_wall(spec_for(root, "parallel", args.long_steps, 2), 2)
+            for r in range(args.rounds):
+                start = time.perf_counter()
+                for job in jobs(f"raw_serial{r}_"):
+                    pool.submit(run_trial, *job).result()
+                raw_one = time.perf_counter() - start
+                one, _ = sweep_wall(spec_for(root, f"serial{r}", args.long_steps, 2), 1)
+                start = time.perf_counter()
+                list(pool.map(run_trial, *zip(*jobs(f"raw_parallel{r}_"))))
+                raw_two = time.perf_counter() - start
+                two, _ = sweep_wall(spec_for(root, f"parallel{r}", args.long_steps, 2), 2)
+                rounds.append((one / two, raw_one / raw_two, one / 2))
+    speedup, hardware, long_trial = (statistics.median(x) for x in zip(*rounds))
+    efficiencies = [round(s / h, 3) for s, h, _ in rounds]
     result = {
         "overhead_s_per_trial": round(overhead, 3),
         "overhead_fraction": round(overhead / direct, 4),
         "dispatch_store_s_per_trial": round(dispatch_store, 3),
-        "speedup_2_vs_1": round(one / two, 3),
-        "hardware_speedup_2_vs_1": round(raw_one / raw_two, 3),
-        "speedup_efficiency": round((one / two) / (raw_one / raw_two), 3),
+        "speedup_2_vs_1": round(speedup, 3),
+        "hardware_speedup_2_vs_1": round(hardware, 3),
+        "speedup_efficiency": round(statistics.median(efficiencies), 3),
+        "speedup_efficiency_rounds": efficiencies,
         "direct_trial_s": round(direct, 2),
         "sweep_start_up_s": round(start_up, 1),
-        "long_trial_s": round(one / 2, 1),
+        "long_trial_s": round(long_trial, 1),
     }
     if args.json:
         print(json.dumps(result))
