@@ -94,6 +94,17 @@ def merge(path: Path, budget: int, unit: Any, result: dict[str, Any], settings: 
         os.replace(tmp, path)
 
 
+def sample_success(entry: dict[str, Any], miss: int) -> float | None:
+    """The share of random search's trainings (samples of the paper's whole space) that reach
+    the target: its successes over every training it ran (a miss ran budget = miss - 1), the
+    estimate of a geometric distribution's p. None before any random run."""
+    counts = entry.get("random", {}).get("trainings", [])
+    if not counts:
+        return None
+    trained = sum(miss - 1 if v is None else v for v in counts)
+    return round(sum(v is not None for v in counts) / trained, 2)
+
+
 def summary(out: dict[str, Any]) -> dict[str, Any]:
     """Pooled medians over every (task, start) and (task, repetition), a miss counting as
     budget + 1, the guideline's share of starts that succeeded, and the issue's two checks."""
@@ -111,6 +122,9 @@ def summary(out: dict[str, Any]) -> dict[str, Any]:
                 "runs": len(values),
                 "succeeded": sum(v is not None for v in values),
             }
+    s["random_success_per_training"] = {
+        task: p for task, entry in out["tasks"].items() if (p := sample_success(entry, miss))
+    }
     g = s.get("guideline")
     if g:
         g["success_share"] = round(g["succeeded"] / g["runs"], 3)
@@ -154,7 +168,7 @@ def table(out: dict[str, Any]) -> str:
         cells = [e.get(m, {}).get("trainings", []) for e in tasks.values()]
         if any(cells):
             rows.append(f"| {label} | " + " | ".join(listed(c) for c in cells) + " |")
-    s = out.get("summary") or summary(out)
+    s = summary(out)
     notes = [f"Trainings to the target; — = not within the budget of {b} (counted as {b + 1})."]
     if "guideline" in s:
         g = s["guideline"]
@@ -166,4 +180,10 @@ def table(out: dict[str, Any]) -> str:
             if m in s:
                 line += f", {m} {s[m]['median']:g} over {s[m]['runs']} runs"
         notes.append(line + ".")
+    shares = s.get("random_success_per_training", {})
+    if shares:
+        listed_shares = ", ".join(f"{t.replace('_', ' ')} {p:g}" for t, p in shares.items())
+        notes.append(
+            f"Share of random search's trainings that reached the target: {listed_shares}."
+        )
     return "\n".join([*rows, "", *notes])
