@@ -95,16 +95,33 @@ def test_g3a_backs_off_when_raising_the_bonus_made_it_worse():
     assert next_([first, other]).reward["bonus_weight"] == 32.0 * P.bonus_step
 
 
-def test_g3b_keeps_per_step_bonus_low():
-    r = Round(
-        reward=start_config("tracking", P),
-        metrics={"time_inside": 0.3},
+def tracking_round(time_inside, **change):
+    return Round(
+        reward={**start_config("tracking", P), **change},
+        metrics={"time_inside": time_inside},
         diagnostics=GOOD,
-        curve=[(1, 0.3)],
+        curve=[(1, time_inside)],
         total_timesteps=10,
     )
+
+
+def test_g3b_lowers_a_per_step_bonus_above_the_start_s():
+    r = tracking_round(0.3, bonus_weight=8.0)
     d = decide("tracking", "time_inside", [r], P, [r.reward])
-    assert d.guideline == "G3b" and d.reward["bonus_weight"] < P.bonus_per_step
+    assert d.guideline == "G3b" and d.reward["bonus_weight"] == 8.0 / P.bonus_step
+
+
+def test_at_the_start_s_per_step_bonus_an_effort_term_is_lowered_not_the_bonus():
+    # the tuner benchmark's tracking trace from JAC x 10: G3b lowered the bonus 0.5 -> 0.125
+    # -> ... -> 0.0005 over five rounds while the effort kept time inside at 0.01-0.10
+    r = tracking_round(0.09, effort_model="jac", effort_weight=10.0)
+    d = decide("tracking", "time_inside", [r], P, [r.reward])
+    assert d.guideline == "G5" and rule_of(d.to_dict()) is TABLE[12]
+    assert d.reward["bonus_weight"] == P.bonus_per_step
+    assert d.reward["effort_weight"] == 10.0 / P.effort_step
+    weak = tracking_round(0.005, distance_weight=0.1, effort_model="jac", effort_weight=1.0)
+    d = decide("tracking", "time_inside", [weak], P, [weak.reward])
+    assert d.reward["distance_weight"] == P.distance_start and d.reward["effort_weight"] == 0.2
 
 
 def test_g4_adds_dc_effort_on_tremor_and_on_wrong_body_part():
@@ -200,7 +217,7 @@ FIRES = {  # a history that calls for each rule of the table, by its number
         round_(reward(bonus_weight=32.0), 0.6, reached_rate=0.9),
     ],
     10: lambda: [round_(reward(), 0.3, reached_rate=0.8)],
-    11: lambda: [round_(start_config("tracking", P), 0.3)],
+    11: lambda: [round_({**start_config("tracking", P), "bonus_weight": 8.0}, 0.3)],
     12: lambda: [round_(reward(**JAC), 0.0, closest_approach=0.5, reached_rate=0.1)],
 }
 
