@@ -12,8 +12,9 @@ the trainer's own wall time inside the workers, per trial (Ray dispatch, store, 
 speedup_2_vs_1: wall time of 2 trainings of >= 30 s run one at a time over the same 2 run two
 at a time (local Ray, one CPU per trial); hardware_speedup_2_vs_1: the same two trainings
 without the sweeper, in two plain processes, the machine's own ceiling; speedup_efficiency:
-the first over the second (the plain and the swept runs interleaved in each of --rounds rounds;
-the medians are reported, and each round's efficiency in speedup_efficiency_rounds).
+the first over the second within each of --rounds rounds (the plain and the swept runs
+interleaved in the round), the median round's reported and each round's listed in
+speedup_efficiency_rounds; the two speed-ups are their medians over the rounds.
 """
 
 from __future__ import annotations
@@ -95,6 +96,8 @@ def main() -> None:
     parser.add_argument("--long-steps", type=int, default=150_000)
     parser.add_argument("--rounds", type=int, default=3, help="interleaved 1-vs-2 rounds")
     args = parser.parse_args()
+    if args.rounds < 1:
+        parser.error("--rounds is at least 1")
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
         short = parse_spec(spec_for(root, "direct", args.short_steps, 1))
@@ -136,7 +139,7 @@ def main() -> None:
                 two, _ = sweep_wall(spec_for(root, f"parallel{r}", args.long_steps, 2), 2)
                 rounds.append((one / two, raw_one / raw_two, one / 2))
     speedup, hardware, long_trial = (statistics.median(x) for x in zip(*rounds))
-    efficiencies = [round(s / h, 3) for s, h, _ in rounds]
+    efficiencies = [s / h for s, h, _ in rounds]
     result = {
         "overhead_s_per_trial": round(overhead, 3),
         "overhead_fraction": round(overhead / direct, 4),
@@ -144,7 +147,7 @@ def main() -> None:
         "speedup_2_vs_1": round(speedup, 3),
         "hardware_speedup_2_vs_1": round(hardware, 3),
         "speedup_efficiency": round(statistics.median(efficiencies), 3),
-        "speedup_efficiency_rounds": efficiencies,
+        "speedup_efficiency_rounds": [round(e, 3) for e in efficiencies],
         "direct_trial_s": round(direct, 2),
         "sweep_start_up_s": round(start_up, 1),
         "long_trial_s": round(long_trial, 1),

@@ -102,7 +102,7 @@ def sample_success(entry: dict[str, Any], miss: int) -> float | None:
     if not counts:
         return None
     trained = sum(miss - 1 if v is None else v for v in counts)
-    return round(sum(v is not None for v in counts) / trained, 2)
+    return round(sum(v is not None for v in counts) / trained, 3)
 
 
 def summary(out: dict[str, Any]) -> dict[str, Any]:
@@ -123,7 +123,9 @@ def summary(out: dict[str, Any]) -> dict[str, Any]:
                 "succeeded": sum(v is not None for v in values),
             }
     s["random_success_per_training"] = {
-        task: p for task, entry in out["tasks"].items() if (p := sample_success(entry, miss))
+        task: p
+        for task, entry in out["tasks"].items()
+        if (p := sample_success(entry, miss)) is not None
     }
     g = s.get("guideline")
     if g:

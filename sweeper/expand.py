@@ -9,7 +9,8 @@ from dataclasses import dataclass
 from typing import Any
 
 from envs.rewards import REWARD_FIELDS, canonical_reward
-from sweeper.axes import axis_values
+from sweeper.axes import axis_values, is_distribution
+from sweeper.errors import SpecError
 from sweeper.spec import SweepSpec
 
 
@@ -50,8 +51,19 @@ def trial_for(spec: SweepSpec, reward: dict[str, Any], seed: int) -> TrialConfig
     return TrialConfig(config_id(spec, reward), seed, reward)
 
 
+def check_grid(spec: SweepSpec) -> None:
+    """Refuse (SpecError) a reward axis that is a distribution: a grid takes lists."""
+    for field in REWARD_FIELDS:
+        if is_distribution(getattr(spec.reward, field)):
+            raise SpecError(
+                f"reward.{field}: a distribution needs search: random or tpe "
+                "(grid search takes lists)"
+            )
+
+
 def expand(spec: SweepSpec) -> list[TrialConfig]:
     """The grid × seeds, with combinations that are the same reward collapsed to one."""
+    check_grid(spec)
     axes = [axis_values(getattr(spec.reward, f)) for f in REWARD_FIELDS]
     trials: dict[tuple[str, int], TrialConfig] = {}
     for values in itertools.product(*axes):

@@ -22,22 +22,27 @@ def modules() -> dict[str, Path]:
 
 def imports(path: Path) -> list[tuple[str, list[str]]]:
     """(module, names) of every import in the module, those inside functions too (a deferred
-    import is still a dependency), but not those under `if TYPE_CHECKING` (annotations only)."""
+    import is still a dependency), relative ones resolved, but not those under
+    `if TYPE_CHECKING:` (annotations only)."""
     tree = ast.parse(path.read_text())
     typing_only = {
         id(inner)
         for node in ast.walk(tree)
-        if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test)
+        if isinstance(node, ast.If)
+        and ast.unparse(node.test) in ("TYPE_CHECKING", "typing.TYPE_CHECKING")
         for inner in ast.walk(node)
     }
+    package = path.relative_to(ROOT).parent.parts
     found = []
     for node in ast.walk(tree):
         if id(node) in typing_only:
             continue
         if isinstance(node, ast.Import):
             found += [(a.name, []) for a in node.names]
-        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-            found.append((node.module, [a.name for a in node.names]))
+        elif isinstance(node, ast.ImportFrom):
+            base = package[: len(package) - node.level + 1] if node.level else ()
+            module = ".".join([*base, *([node.module] if node.module else [])])
+            found.append((module, [a.name for a in node.names]))
     return found
 
 
@@ -45,15 +50,10 @@ def test_only_the_study_package_and_the_sampler_policy_import_optuna():
     offenders = []
     for path in modules().values():
         rel = path.relative_to(ROOT).as_posix()
-        for node in ast.walk(ast.parse(path.read_text())):
-            imported = []
-            if isinstance(node, ast.Import):
-                imported = [a.name for a in node.names]
-            elif isinstance(node, ast.ImportFrom) and node.module:
-                imported = [node.module]
-            if any(m.split(".")[0] in ("optuna", "optuna_dashboard") for m in imported):
+        for module, _ in imports(path):
+            if module.split(".")[0] in ("optuna", "optuna_dashboard"):
                 if not rel.startswith(MAY_IMPORT_OPTUNA):
-                    offenders.append(f"{rel}:{node.lineno}")
+                    offenders.append(f"{rel}: {module}")
     assert not offenders, f"Optuna imported outside sweeper/study/: {offenders}"
 
 

@@ -2,8 +2,7 @@
 
 from __future__ import annotations
 
-from sweeper.axes import RewardSpace, is_distribution
-from sweeper.expand import TrialConfig, expand
+from sweeper.expand import TrialConfig, check_grid, expand
 from sweeper.search.base import SearchPolicy
 
 
@@ -13,13 +12,7 @@ class GridPolicy(SearchPolicy):
     name = "grid"
 
     def check(self) -> None:
-        reward = self.spec.reward
-        found = [f for f in RewardSpace.model_fields if is_distribution(getattr(reward, f))]
-        if found:
-            raise ValueError(
-                f"reward.{found[0]}: a distribution needs search: random or tpe "
-                "(grid search takes lists)"
-            )
+        check_grid(self.spec)
 
     def first_trials(self) -> list[TrialConfig]:
         return expand(self.spec)

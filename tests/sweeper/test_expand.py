@@ -1,4 +1,7 @@
+import pytest
+
 from envs.rewards import canonical_reward
+from sweeper.errors import SpecError
 from sweeper.expand import expand
 from sweeper.spec import parse_spec
 
@@ -53,3 +56,9 @@ def test_canonical_reward():
         "effort_model": "zero",
         "effort_weight": 0.0,
     }
+
+
+def test_a_distribution_has_no_grid():
+    grid = parse_spec({"study": "x", "reward": {"bonus_weight": {"loguniform": [1, 50]}}})
+    with pytest.raises(SpecError, match="reward.bonus_weight: a distribution needs search"):
+        expand(grid)
