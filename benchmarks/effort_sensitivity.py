@@ -1,13 +1,15 @@
 """The paper's effort sensitivity on choice reaction: success per effort model and weight.
 
-    python benchmarks/effort_sensitivity.py [--model arm] [--seeds 2] [--steps 500000]
+    python benchmarks/effort_sensitivity.py [--model arm] [--seeds 2] [--steps N]
         [--efforts dc,ctc,jac,ejk] [--weights 0.5,2,10,20] [--workers 2] [--json]
 
 Each (effort model, weight, seed) trains PPO on choice reaction (bonus 8 + exponential
-distance 1 + the effort term, the model's own effort coefficients) for `--steps` and evaluates
-it as the paper does (5 deterministic episodes, fixed seed). Finished runs are kept in
-`benchmarks/results/effort_sensitivity_runs.json` and skipped when the benchmark is started
-again, so a long run continues where it stopped. Prints one line per model:
+distance 1 + the effort term, the model's own effort coefficients) for `--steps` (default per
+model, STEPS: ~2.3x the steps the learning benchmark's seeds needed to 90% success) and
+evaluates it as the paper does (5 deterministic episodes, fixed seed). Finished runs are kept
+in `benchmarks/results/effort_sensitivity_runs.json` and skipped when the benchmark is started
+again; a run interrupted midway continues from its last checkpoint (every CHECKPOINT_EVERY
+steps, under `runs/bench/effort_sensitivity/`). Prints one line per model:
 `{"model": ..., "task": "choice_reaction", "success": {"dc": {"0.5": s, ...}, ...}}`, s the
 mean success rate over the seeds (per seed under "runs"), and writes those lines to
 `benchmarks/results/effort_sensitivity.json`.
@@ -17,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import fcntl
+import hashlib
 import json
 import os
 from collections.abc import Iterable
@@ -29,7 +32,11 @@ from envs.calibration import COEFFICIENTS  # noqa: E402
 
 RESULTS = Path(__file__).resolve().parent / "results"
 RUNS = RESULTS / "effort_sensitivity_runs.json"
+STATE = RESULTS.parent.parent / "runs" / "bench" / "effort_sensitivity"
 TASK = "choice_reaction"
+# arm: 90% at 160k-213k steps (learn_core_tasks.json); mobl26: at 512k-922k (median 717k)
+STEPS = {"arm": 500_000, "mobl26": 1_600_000}
+CHECKPOINT_EVERY = 25 * 16 * 256  # whole rollouts: chunks train exactly as one learn() call
 
 
 def run_one(model: str, task: str, effort: str, weight: float, seed: int, steps: int) -> dict:
@@ -48,20 +55,28 @@ def run_one(model: str, task: str, effort: str, weight: float, seed: int, steps:
     reward = RewardConfig(
         bonus_weight=8.0, distance_weight=1.0, effort_model=effort, effort_weight=weight
     )
-    venv = BatchedVecEnv(task, 16, model=model, reward=reward, seed=seed * 1000)
-    policy = PPO("MlpPolicy", venv, seed=seed, verbose=0, **ppo_defaults(model))
-    policy.learn(steps)
     env = envs.make(task, model=model, reward=reward)
+    c = env.unwrapped.sim.effort.coefficients
+    coefficients = {n: getattr(c, n) for n in COEFFICIENTS[effort]}
+    venv = BatchedVecEnv(task, 16, model=model, reward=reward, seed=seed * 1000)
+    run = {"model": model, "task": task, "effort": effort, "weight": weight, "seed": seed,
+           "steps": steps, "coefficients": coefficients}
+    digest = hashlib.sha1(repr(key(run)).encode()).hexdigest()[:10]  # the run's identity
+    checkpoint = STATE / f"{model}_{effort}_{weight:g}_seed{seed}_{digest}.zip"
+    if checkpoint.exists():  # an interrupted run: on from its last checkpoint
+        policy = PPO.load(checkpoint, env=venv, device="cpu")
+        print(f"# {checkpoint.name}: continuing at {policy.num_timesteps}", flush=True)
+    else:
+        policy = PPO("MlpPolicy", venv, seed=seed, verbose=0, **ppo_defaults(model))
+    while policy.num_timesteps < steps:
+        policy.learn(min(CHECKPOINT_EVERY, steps - policy.num_timesteps),
+                     reset_num_timesteps=False)
+        checkpoint.parent.mkdir(parents=True, exist_ok=True)
+        policy.save(checkpoint)
     result = evaluate(policy, env, 5, 12345)
-    coefficients = env.unwrapped.sim.effort.coefficients
+    checkpoint.unlink(missing_ok=True)
     return {
-        "model": model,
-        "task": task,
-        "effort": effort,
-        "coefficients": {n: getattr(coefficients, n) for n in COEFFICIENTS[effort]},
-        "weight": weight,
-        "seed": seed,
-        "steps": steps,
+        **run,
         "success": result["metrics"]["success_rate"],
         "movement": result["diagnostics"].get("movement"),
     }
@@ -126,12 +141,13 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--model", default="arm")
     parser.add_argument("--seeds", type=int, default=2)
-    parser.add_argument("--steps", type=int, default=500_000)
+    parser.add_argument("--steps", type=int, help="steps per training (default: STEPS)")
     parser.add_argument("--efforts", default="dc,ctc,jac,ejk")
     parser.add_argument("--weights", default="0.5,2,10,20")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
+    args.steps = args.steps or STEPS.get(args.model, STEPS["mobl26"])
     done = {key(r) for r in stored_runs()}
     efforts = args.efforts.split(",")
     in_use = coefficients_in_use(args.model, efforts)
