@@ -48,6 +48,7 @@ bench: venv
 
 lint: venv
 	$(BIN)/ruff check envs sweeper tests benchmarks
+	$(BIN)/ruff format --check envs sweeper tests benchmarks
 
 clean:
 	rm -rf $(VENV) demo.db runs

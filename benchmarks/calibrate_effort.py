@@ -35,8 +35,9 @@ TASK = "pointing"
 RUNS = RESULTS / "calibrate_effort_runs.json"
 
 
-def successes(runs: list[dict], model: str, effort: str, seed: int, steps: int,
-              coefficients: dict) -> dict[float, float]:
+def successes(
+    runs: list[dict], model: str, effort: str, seed: int, steps: int, coefficients: dict
+) -> dict[float, float]:
     """weight -> success of the kept trainings of this search."""
     return {
         float(r["weight"]): r["success"]
@@ -64,8 +65,10 @@ def main() -> None:
 
     efforts = args.efforts.split(",")
     in_use = coefficients_in_use(args.model, efforts)
-    table = {e: successes(stored_runs(RUNS), args.model, e, args.seed, args.steps, in_use[e])
-             for e in efforts}
+    table = {
+        e: successes(stored_runs(RUNS), args.model, e, args.seed, args.steps, in_use[e])
+        for e in efforts
+    }
     running: dict = {}
     with ProcessPoolExecutor(args.workers) as pool:
         while True:
@@ -83,8 +86,10 @@ def main() -> None:
                 run = future.result()
                 store(run, RUNS)
                 table[running.pop(future)][float(run["weight"])] = run["success"]
-                print(f"# {run['effort']} weight {run['weight']:g}: success {run['success']:.2f}",
-                      flush=True)
+                print(
+                    f"# {run['effort']} weight {run['weight']:g}: success {run['success']:.2f}",
+                    flush=True,
+                )
     breaks = {e: break_weight(table[e]) for e in efforts}
     base = BUILTIN[args.model]().effort or AUTHORS_EFFORT
     calibrated = calibrate(base, breaks).to_dict()

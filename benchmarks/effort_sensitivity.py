@@ -59,8 +59,15 @@ def run_one(model: str, task: str, effort: str, weight: float, seed: int, steps:
     c = env.unwrapped.sim.effort.coefficients
     coefficients = {n: getattr(c, n) for n in COEFFICIENTS[effort]}
     venv = BatchedVecEnv(task, 16, model=model, reward=reward, seed=seed * 1000)
-    run = {"model": model, "task": task, "effort": effort, "weight": weight, "seed": seed,
-           "steps": steps, "coefficients": coefficients}
+    run = {
+        "model": model,
+        "task": task,
+        "effort": effort,
+        "weight": weight,
+        "seed": seed,
+        "steps": steps,
+        "coefficients": coefficients,
+    }
     digest = hashlib.sha1(repr(key(run)).encode()).hexdigest()[:10]  # the run's identity
     checkpoint = STATE / f"{model}_{effort}_{weight:g}_seed{seed}_{digest}.zip"
     if checkpoint.exists():  # an interrupted run: on from its last checkpoint
@@ -69,8 +76,9 @@ def run_one(model: str, task: str, effort: str, weight: float, seed: int, steps:
     else:
         policy = PPO("MlpPolicy", venv, seed=seed, verbose=0, **ppo_defaults(model))
     while policy.num_timesteps < steps:
-        policy.learn(min(CHECKPOINT_EVERY, steps - policy.num_timesteps),
-                     reset_num_timesteps=False)
+        policy.learn(
+            min(CHECKPOINT_EVERY, steps - policy.num_timesteps), reset_num_timesteps=False
+        )
         checkpoint.parent.mkdir(parents=True, exist_ok=True)
         policy.save(checkpoint)
     result = evaluate(policy, env, 5, 12345)
@@ -88,8 +96,15 @@ JOB_FIELDS = ("model", "task", "effort", "weight", "seed", "steps")
 def key(run: dict) -> tuple:
     """A run's identity: a run under other coefficients is another run."""
     coefficients = tuple(sorted(run["coefficients"].items()))
-    return (run["model"], run["task"], run["effort"], float(run["weight"]), run["seed"],
-            run["steps"], coefficients)
+    return (
+        run["model"],
+        run["task"],
+        run["effort"],
+        float(run["weight"]),
+        run["seed"],
+        run["steps"],
+        coefficients,
+    )
 
 
 def coefficients_in_use(model: str, efforts: Iterable[str]) -> dict[str, dict[str, float]]:
@@ -157,8 +172,11 @@ def main() -> None:
         for effort in efforts
         for weight in args.weights.split(",")
     ]
-    todo = [job for job in jobs if key(dict(zip(JOB_FIELDS, job), coefficients=in_use[job[2]]))
-            not in done]
+    todo = [
+        job
+        for job in jobs
+        if key(dict(zip(JOB_FIELDS, job), coefficients=in_use[job[2]])) not in done
+    ]
     print(f"# {len(jobs) - len(todo)} of {len(jobs)} runs kept from earlier", flush=True)
     with ProcessPoolExecutor(args.workers) as pool:
         for future in as_completed([pool.submit(run_one, *job) for job in todo]):

@@ -127,8 +127,10 @@ def main() -> None:
         print(json.dumps(out))
         return
     if "mobl26_ppo_over_reference_physics" in out:
-        print(f"PPO on mobl26 / physics of mobl26_reference: "
-              f"{out['mobl26_ppo_over_reference_physics']}")
+        print(
+            f"PPO on mobl26 / physics of mobl26_reference: "
+            f"{out['mobl26_ppo_over_reference_physics']}"
+        )
     print(
         f"{'model':16} {'physics/s':>10} {'env/s':>8} {'vec16/s':>8} {'ppo/s':>8}  "
         "env/physics  vec/physics"

@@ -112,8 +112,9 @@ def fidelity(model: mujoco.MjModel, sequences, converged) -> dict[str, float]:
     return {
         "fingertip_rms_mm": round(1000 * rms(tips, converged[0]), 2),
         "fingertip_max_mm": round(1000 * float(error.max()), 2),
-        "joint_rms_deg": round(float(np.degrees(rms(angles[..., None], converged[1][..., None]))),
-                               3),
+        "joint_rms_deg": round(
+            float(np.degrees(rms(angles[..., None], converged[1][..., None]))), 3
+        ),
     }
 
 
@@ -183,8 +184,11 @@ def option_table(sequences, converged) -> list[dict]:
     models = {name: compile_model(opts, step) for name, (opts, step) in variants.items()}
     rates = timed_rates(models, sequences)
     return [
-        {"variant": name, "speedup": round(rates[name] / rates["reference"], 2),
-         **fidelity(model, sequences, converged)}
+        {
+            "variant": name,
+            "speedup": round(rates[name] / rates["reference"], 2),
+            **fidelity(model, sequences, converged),
+        }
         for name, model in models.items()
     ]
 

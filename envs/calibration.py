@@ -34,8 +34,12 @@ from envs.rewards import EffortCoefficients
 # the break weights of the paper's choice reaction sensitivity (weights tested: 0.05 ... 20):
 # between the last weight that worked and the first that failed; DC never failed up to 20, so
 # one doubling above that is taken
-PAPER_BREAK_WEIGHT = {"dc": 40.0, "jac": math.sqrt(2 * 5), "ctc": math.sqrt(2 * 5),
-                      "ejk": math.sqrt(10 * 20)}
+PAPER_BREAK_WEIGHT = {
+    "dc": 40.0,
+    "jac": math.sqrt(2 * 5),
+    "ctc": math.sqrt(2 * 5),
+    "ejk": math.sqrt(10 * 20),
+}
 BREAK_SUCCESS = 0.5  # a training that ends below this success rate has failed
 COEFFICIENTS = {  # the c_i each effort model applies
     "dc": ("dc_u",),
@@ -50,8 +54,11 @@ def _sides(success: dict[float, float]) -> tuple[float | None, float | None]:
     """The largest weight that worked below every weight that failed, and the smallest failing."""
     failed = [w for w, s in success.items() if s < BREAK_SUCCESS]
     first_fail = min(failed) if failed else None
-    worked = [w for w, s in success.items() if s >= BREAK_SUCCESS
-              and (first_fail is None or w < first_fail)]
+    worked = [
+        w
+        for w, s in success.items()
+        if s >= BREAK_SUCCESS and (first_fail is None or w < first_fail)
+    ]
     return (max(worked) if worked else None), first_fail
 
 

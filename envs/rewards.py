@@ -192,8 +192,9 @@ class Effort:
             dtau = tau - self.prev_tau
             value = c[0] * np.sum(u * u, axis=1) + c[1] * np.sum(dtau * dtau, axis=1)
         else:  # ejk
-            energy, jerk, work = ejk_parts(u, qacc, self.prev_qacc, qvel, tau, self.dt,
-                                           self.work_dofs)
+            energy, jerk, work = ejk_parts(
+                u, qacc, self.prev_qacc, qvel, tau, self.dt, self.work_dofs
+            )
             total = EJK_C1 * c[0] * energy + EJK_C2 * c[1] * jerk + EJK_C3 * c[2] * work
             value = EJK_SCALE * total / (EJK_C1 + EJK_C2 + EJK_C3)
         if m in ("ctc", "ejk"):  # the models that use the previous step

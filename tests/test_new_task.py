@@ -99,8 +99,20 @@ def test_a_task_in_one_file_is_validated_trained_reported_and_tuned(tmp_path, ra
     assert {"config_time_inside", "config_mean_distance"} <= figures  # its report_metrics
     assert "lab_arm.xml" in (out / "index.html").read_text()
     video = tmp_path / "toy.mp4"
-    run_cli("video", "toy", "0", "--out", video, "--storage", db, "--width", "64", "--height",
-            "48", check=True)
+    run_cli(
+        "video",
+        "toy",
+        "0",
+        "--out",
+        video,
+        "--storage",
+        db,
+        "--width",
+        "64",
+        "--height",
+        "48",
+        check=True,
+    )
     assert video.stat().st_size > 0
 
     tune = ["autotune", "--task", TASK, "--study", "toy_tune", "--budget", "1", "--steps", "1024"]

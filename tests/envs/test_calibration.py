@@ -67,12 +67,14 @@ def test_scaling_the_coefficients_equals_scaling_the_weight(effort):
     for coefficients, weight in ((ARM_EFFORT, 2.0), (scaled, 2.0 / k)):
         arm = envs.models.BUILTIN["arm"]()
         arm.effort = coefficients
-        env = envs.make("pointing", model=arm, reward={"effort_model": effort,
-                                                      "effort_weight": weight})
+        env = envs.make(
+            "pointing", model=arm, reward={"effort_model": effort, "effort_weight": weight}
+        )
         env.reset(seed=3)
         rng = np.random.default_rng(0)
-        rewards.append([env.step(rng.uniform(0, 1, 10))[4]["reward_terms"]["effort"]
-                        for _ in range(20)])
+        rewards.append(
+            [env.step(rng.uniform(0, 1, 10))[4]["reward_terms"]["effort"] for _ in range(20)]
+        )
     assert np.allclose(rewards[0], rewards[1], rtol=1e-9)
     assert np.abs(rewards[0]).max() > 0
 

@@ -70,7 +70,13 @@ def test_four_trial_sweep_and_results_match_the_store(tmp_path):
         c["n_seeds"] == 1 and "sem" in c["metrics"]["success_rate"] for c in grouped["configs"]
     )
     table = run_cli(
-        "results", "four", "--storage", f"sqlite:///{db}", "--format", "csv", "--by-config",
+        "results",
+        "four",
+        "--storage",
+        f"sqlite:///{db}",
+        "--format",
+        "csv",
+        "--by-config",
         check=True,
     )
     rows = list(csv.DictReader(io.StringIO(table.stdout)))  # numbers, not "mean ± sem" text
