@@ -190,6 +190,11 @@ class Evidence:
         """The instability evidence of the last round (empty when stable)."""
         return unstable(self.last, self.params)
 
+    @cached_property
+    def ever_unstable(self) -> bool:
+        """Whether any round so far was unstable (what calls for an effort term, G4)."""
+        return any(unstable(r, self.params) for r in self.history)
+
     @property
     def succeeded(self) -> bool:
         """The main metric reached the target without instability."""

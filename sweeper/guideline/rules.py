@@ -68,6 +68,21 @@ class Rule:
         return re.fullmatch(pattern, action) is not None
 
 
+def _distance_back(e: Evidence, change: dict[str, Any], actions: list[str]) -> Outcome:
+    """`change`, and a distance weight below the start's back to it (G5's "or increase the
+    distance weight")."""
+    start = e.params.distance_start
+    if e.reward["distance_weight"] < start:
+        change["distance_weight"] = start
+        actions.append(f"raise the distance weight to {start:g}")
+    return Outcome(change, {"actions": " and ".join(actions)})
+
+
+def without_effort(e: Evidence) -> Outcome:
+    """Drop the effort term (and bring a weak distance weight back to the start)."""
+    return _distance_back(e, {"effort_model": "zero"}, ["drop the effort term"])
+
+
 def balance(e: Evidence, effort_steps: int) -> Outcome:
     """G5, effort against guidance: lower the effort weight (drop it below the minimum) and bring
     a weak distance weight back to the start; without effort, raise the distance weight."""
@@ -78,14 +93,11 @@ def balance(e: Evidence, effort_steps: int) -> Outcome:
             {"distance_weight": raised}, {"actions": f"raise the distance weight to {raised:g}"}
         )
     lowered = reward["effort_weight"] / p.effort_step**effort_steps
-    change: dict[str, Any] = {"effort_weight": lowered}
-    actions = [f"lower the effort weight to {lowered:g}"]
     if lowered < p.effort_min:
-        change, actions = {"effort_model": "zero"}, ["drop the effort term"]
-    if reward["distance_weight"] < p.distance_start:  # "or increase the distance weight"
-        change["distance_weight"] = p.distance_start
-        actions.append(f"raise the distance weight to {p.distance_start:g}")
-    return Outcome(change, {"actions": " and ".join(actions)})
+        return without_effort(e)
+    return _distance_back(
+        e, {"effort_weight": lowered}, [f"lower the effort weight to {lowered:g}"]
+    )
 
 
 def _bonus(bonus: float, **evidence: float) -> Outcome:
@@ -178,6 +190,16 @@ RULES: tuple[Rule, ...] = (
         lambda e: _bonus(_start_bonus(e)),
     ),
     Rule(
+        "G4",
+        "an effort term that no instability called for: no round so far was unstable (as for "
+        "rule 8)",
+        "drop the effort term (a distance weight below {distance_start:g} back to it)",
+        "G4: try without effort models first; add one only if instabilities arise",
+        "effort that no instability called for: {actions}",
+        lambda e: e.has_effort and not e.ever_unstable,
+        without_effort,
+    ),
+    Rule(
         "G5",
         "freezes: the fingertip moves < {frozen_movement:g} m/s on average",
         "effort ÷ {effort_step:g}² (dropped below {effort_min:g}), a distance weight below "
@@ -214,7 +236,7 @@ RULES: tuple[Rule, ...] = (
     ),
     Rule(
         "G5",
-        "instability (as for rule 7) with an effort term",
+        "instability (as for rule 8) with an effort term",
         "effort × {effort_step:g}",
         "G5: the effort term is too weak against the task terms to calm the movement",
         "instability ({shaky}): raise the effort weight to {effort:g}",

@@ -1,5 +1,6 @@
 """Each guideline rule fires on a synthetic history that calls for it, and not otherwise."""
 
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -33,6 +34,11 @@ def round_(rew, success, curve=None, **diag):
         curve=curve or [(100_000, success * 0.5), (200_000, success)],
         total_timesteps=1_000_000,
     )
+
+
+def after_tremor(*rounds):
+    """`rounds` after a round without effort that trembled (what called for an effort term)."""
+    return [round_(reward(distance_kind="squared"), 0.5, tremor=P.tremor_limit * 2), *rounds]
 
 
 def next_(history, task="pointing"):
@@ -114,14 +120,32 @@ def test_g3b_lowers_a_per_step_bonus_above_the_start_s():
 def test_at_the_start_s_per_step_bonus_an_effort_term_is_lowered_not_the_bonus():
     # the tuner benchmark's tracking trace from JAC x 10: G3b lowered the bonus 0.5 -> 0.125
     # -> ... -> 0.0005 over five rounds while the effort kept time inside at 0.01-0.10
+    shaky = replace(tracking_round(0.3), diagnostics={**GOOD, "tremor": P.tremor_limit * 2})
     r = tracking_round(0.09, effort_model="jac", effort_weight=10.0)
-    d = decide("tracking", "time_inside", [r], P, [r.reward])
-    assert d.guideline == "G5" and rule_of(d.to_dict()) is TABLE[12]
+    d = decide("tracking", "time_inside", [shaky, r], P, [shaky.reward, r.reward])
+    assert d.guideline == "G5" and rule_of(d.to_dict()) is TABLE[13]
     assert d.reward["bonus_weight"] == P.bonus_per_step
     assert d.reward["effort_weight"] == 10.0 / P.effort_step
     weak = tracking_round(0.005, distance_weight=0.1, effort_model="jac", effort_weight=1.0)
-    d = decide("tracking", "time_inside", [weak], P, [weak.reward])
+    d = decide("tracking", "time_inside", [shaky, weak], P, [shaky.reward, weak.reward])
     assert d.reward["distance_weight"] == P.distance_start and d.reward["effort_weight"] == 0.2
+
+
+def test_g4_drops_an_effort_term_that_no_instability_called_for():
+    # the tuner benchmark's remote-control trace from JAC x 10: four rounds of G5 lowered the
+    # effort 10 -> 2 -> 0.4 -> 0.08 with success 0 each, and only dropping it succeeded
+    for start in ({"effort_weight": 10.0}, {"effort_weight": 1.0, "distance_weight": 0.1}):
+        r = tracking_round(0.09, effort_model="jac", **start)
+        d = decide("tracking", "time_inside", [r], P, [r.reward])
+        assert d.guideline == "G4" and rule_of(d.to_dict()) is TABLE[5]
+        assert d.reward["effort_model"] == "zero" and "drop the effort term" in d.action
+        assert d.reward["bonus_weight"] == P.bonus_per_step
+        assert d.reward["distance_weight"] == P.distance_start
+    frozen = round_(reward(effort_model="jac", effort_weight=20.0), 0.0, movement=0.001)
+    assert next_([frozen]).guideline == "G4"  # before G5's "freezes"
+    assert next_(after_tremor(frozen)).guideline == "G5"  # effort was called for: lower it
+    shaky = round_(reward(effort_model="dc", effort_weight=1.0), 0.4, tremor=5000.0)
+    assert next_([shaky]).guideline == "G5"  # unstable now: raise the effort, as before
 
 
 def test_g4_adds_dc_effort_on_tremor_and_on_wrong_body_part():
@@ -134,18 +158,18 @@ def test_g4_adds_dc_effort_on_tremor_and_on_wrong_body_part():
 
 @pytest.mark.parametrize("diag, steps", [({"closest_approach": 4.0}, 1), ({"movement": 0.001}, 2)])
 def test_g5_lowers_effort_when_not_approaching_or_frozen(diag, steps):
-    d = next_([round_(reward(effort_model="jac", effort_weight=20.0), 0.0, **diag)])
+    d = next_(after_tremor(round_(reward(effort_model="jac", effort_weight=20.0), 0.0, **diag)))
     assert d.guideline == "G5" and d.reward["effort_weight"] == 20.0 / P.effort_step**steps
     assert d.reward["distance_weight"] == 1.0  # unchanged at the start value
     # a weak distance term is raised back to the start value in the same step
-    d = next_(
-        [round_(reward(effort_model="jac", effort_weight=20.0, distance_weight=0.1), 0.0, **diag)]
-    )
+    weak = reward(effort_model="jac", effort_weight=20.0, distance_weight=0.1)
+    d = next_(after_tremor(round_(weak, 0.0, **diag)))
     assert d.reward["effort_weight"] == 20.0 / P.effort_step**steps
     assert d.reward["distance_weight"] == P.distance_start
     assert "raise the distance weight to 1" in d.action
     # an effort weight that would fall below the minimum is dropped
-    d = next_([round_(reward(effort_model="jac", effort_weight=0.2), 0.0, **diag)])
+    d = next_(after_tremor(round_(reward(effort_model="jac", effort_weight=0.2), 0.0, **diag)))
+    assert d.guideline == "G5"
     assert d.reward["effort_model"] == "zero" and "drop the effort term" in d.action
     # without effort, G5 raises the distance weight instead
     d = next_([round_(reward(), 0.0, **diag)])
@@ -154,7 +178,7 @@ def test_g5_lowers_effort_when_not_approaching_or_frozen(diag, steps):
 
 def test_g5_lowers_effort_before_raising_distance_when_approaching_without_reaching():
     near = {"closest_approach": 0.5, "reached_rate": 0.1}
-    d = next_([round_(reward(effort_model="jac", effort_weight=4.0), 0.0, **near)])
+    d = next_(after_tremor(round_(reward(effort_model="jac", effort_weight=4.0), 0.0, **near)))
     assert d.guideline == "G5" and d.reward["effort_weight"] == 4.0 / P.effort_step
     assert d.reward["distance_weight"] == 1.0 and "approaches without reaching" in d.action
     d = next_([round_(reward(), 0.0, **near)])  # no effort to lower: more guidance
@@ -164,7 +188,8 @@ def test_g5_lowers_effort_before_raising_distance_when_approaching_without_reach
 def test_with_effort_reaching_without_completing_lowers_effort_before_raising_the_bonus():
     # the tuner benchmark's trace (pointing, JAC 2 after JAC 10 froze): reached the targets
     # without completing at 0.76; raising the bonus gave 0.82, then 0.50, and the run stopped
-    d = next_([round_(reward(effort_model="jac", effort_weight=2.0), 0.76, reached_rate=0.9)])
+    jac = reward(effort_model="jac", effort_weight=2.0)
+    d = next_(after_tremor(round_(jac, 0.76, reached_rate=0.9)))
     assert d.guideline == "G5" and d.reward["effort_weight"] == 2.0 / P.effort_step
     assert d.reward["bonus_weight"] == 8.0
     d = next_([round_(reward(), 0.76, reached_rate=0.9)])  # without effort: the bonus
@@ -208,17 +233,18 @@ FIRES = {  # a history that calls for each rule of the table, by its number
     2: lambda: [round_(reward(), 0.95)],
     3: lambda: [round_(reward(distance_weight=0.0), 0.1)],
     4: lambda: [round_(reward(bonus_weight=0.0), 0.1)],
-    5: lambda: [round_(reward(**JAC), 0.0, movement=0.001)],
-    6: lambda: [round_(reward(**JAC), 0.0, closest_approach=4.0)],
-    7: lambda: [round_(reward(), 0.5, tremor=P.tremor_limit * 2)],
-    8: lambda: [round_(reward(effort_model="dc", effort_weight=1.0), 0.4, tremor=5000.0)],
-    9: lambda: [
+    5: lambda: [round_(reward(**JAC), 0.0, closest_approach=4.0)],
+    6: lambda: after_tremor(round_(reward(**JAC), 0.0, movement=0.001)),
+    7: lambda: after_tremor(round_(reward(**JAC), 0.0, closest_approach=4.0)),
+    8: lambda: [round_(reward(), 0.5, tremor=P.tremor_limit * 2)],
+    9: lambda: [round_(reward(effort_model="dc", effort_weight=1.0), 0.4, tremor=5000.0)],
+    10: lambda: [
         round_(reward(), 0.84, reached_rate=0.9),
         round_(reward(bonus_weight=32.0), 0.6, reached_rate=0.9),
     ],
-    10: lambda: [round_(reward(), 0.3, reached_rate=0.8)],
-    11: lambda: [round_({**start_config("tracking", P), "bonus_weight": 8.0}, 0.3)],
-    12: lambda: [round_(reward(**JAC), 0.0, closest_approach=0.5, reached_rate=0.1)],
+    11: lambda: [round_(reward(), 0.3, reached_rate=0.8)],
+    12: lambda: [round_({**start_config("tracking", P), "bonus_weight": 8.0}, 0.3)],
+    13: lambda: after_tremor(round_(reward(**JAC), 0.0, closest_approach=0.5, reached_rate=0.1)),
 }
 
 
@@ -235,7 +261,7 @@ def test_readme_rule_table_is_the_rule_table():
 def test_each_rule_makes_the_decision_its_history_calls_for_and_explain_finds_it(number):
     assert set(FIRES) == set(range(len(TABLE)))  # every rule has its history
     history = FIRES[number]()
-    task = "tracking" if number == 11 else "pointing"
+    task = "tracking" if number == 12 else "pointing"
     d = next_(history, task=task).to_dict()
     rule = TABLE[number]
     assert d["guideline"] == rule.guideline and rule_of(d) is rule
@@ -243,12 +269,12 @@ def test_each_rule_makes_the_decision_its_history_calls_for_and_explain_finds_it
 
 
 def test_a_repeated_proposal_stops_and_is_explained_by_the_rule_that_proposed_it():
-    history = FIRES[10]()
+    history = FIRES[11]()
     d = decide("pointing", "success_rate", history, P, [reward(), reward(bonus_weight=32.0)])
     assert d.guideline == "stop" and d.action.endswith(
         "would repeat a configuration already trained"
     )
-    assert rule_of(d.to_dict()) is TABLE[10]
+    assert rule_of(d.to_dict()) is TABLE[11]
 
 
 def test_a_once_rule_whose_proposal_was_trained_passes_on_to_the_next():
@@ -261,6 +287,6 @@ def test_a_once_rule_whose_proposal_was_trained_passes_on_to_the_next():
 def test_a_decision_no_rule_makes_has_no_rule_line_and_params_shape_the_rule_text():
     budget = Decision(3, "stop", "budget of 4 trainings spent").to_dict()
     assert rule_of(budget) is None and "rule" not in story([budget], "success_rate")
-    d = next_(FIRES[10]()).to_dict()
+    d = next_(FIRES[11]()).to_dict()
     own = story([d], "success_rate", GuidelineParams(reached_rate=0.7))
     assert "reached in >= 70% of trials" in own and "50%" in story([d], "success_rate")
