@@ -276,11 +276,11 @@ RULES: tuple[Rule, ...] = (
         "G3b",
         "a bonus earned every step and above the start's {bonus_per_step:g}, main metric still "
         "low (at or below it: the next rule)",
-        "bonus ÷ {bonus_step:g} (keep it low)",
+        "bonus back to the start's {bonus_per_step:g} (keep it low)",
         "G3b: a bonus earned every step is kept small",
         "per-step bonus and inaccurate tracking: keep the bonus low ({bonus:g})",
         lambda e: not e.one_shot and e.reward["bonus_weight"] > e.params.bonus_per_step,
-        lambda e: _bonus(_lower_bonus(e)),
+        lambda e: _bonus(e.params.bonus_per_step),
     ),
     Rule(
         "G5",

@@ -111,10 +111,13 @@ def tracking_round(time_inside, **change):
     )
 
 
-def test_g3b_lowers_a_per_step_bonus_above_the_start_s():
-    r = tracking_round(0.3, bonus_weight=8.0)
-    d = decide("tracking", "time_inside", [r], P, [r.reward])
-    assert d.guideline == "G3b" and d.reward["bonus_weight"] == 8.0 / P.bonus_step
+def test_g3b_lowers_a_per_step_bonus_above_the_start_s_to_the_start_s():
+    # the tuner benchmark's remote-control trace from bonus 8: G3b's ÷4 gave 2 (success 0.7,
+    # as at 8) and only the next round's 0.5 succeeded; from 50 it would take four rounds
+    for bonus in (8.0, 50.0, 0.6):
+        r = tracking_round(0.3, bonus_weight=bonus)
+        d = decide("tracking", "time_inside", [r], P, [r.reward])
+        assert d.guideline == "G3b" and d.reward["bonus_weight"] == P.bonus_per_step
 
 
 def test_at_the_start_s_per_step_bonus_an_effort_term_is_lowered_not_the_bonus():
