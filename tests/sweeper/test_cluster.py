@@ -141,7 +141,8 @@ def test_with_s3_artifacts_a_killed_node_s_trial_continues_on_the_other_node(
 ):
     db = tmp_path / "s3.db"
     runs = f"{s3_bucket}/runs"
-    path = write_spec(tmp_path, study="s3kill", steps=6144, checkpoint=2048, artifacts=runs)
+    # long enough after the first checkpoint that the kill lands before the trial ends
+    path = write_spec(tmp_path, study="s3kill", steps=12288, checkpoint=2048, artifacts=runs)
     path.write_text(path.read_text().replace("distance_weight: [0, 1]", "distance_weight: [1]"))
     cmd = ("submit", path, "--address", head["address"], "--storage", f"sqlite:///{db}")
     driver = start_driver(cmd)
@@ -165,7 +166,7 @@ def test_with_s3_artifacts_a_killed_node_s_trial_continues_on_the_other_node(
     assert [t.state.name for t in done] == ["COMPLETE"] * 2, out
     # the dead node's trial ran again on the head, from the checkpoint it had stored
     assert len(node_ids(done)) == 1 and any(t.user_attrs["resumed_from"] > 0 for t in done)
-    assert all(t.user_attrs["steps"] == 6144 for t in done)
+    assert all(t.user_attrs["steps"] == 12288 for t in done)
     assert all(t.user_attrs["artifacts"]["model"].startswith(runs) for t in done)
     assert not (tmp_path / "runs").exists()  # nothing in a local folder
     report = run_cli(  # on the head: figures from the store, key frames from the bucket's models

@@ -180,6 +180,6 @@ def test_page_escapes_user_text_and_keeps_the_trace_and_the_table(tmp_path):
     run_cli("report", "esc", "--out", tmp_path / "r", "--storage", url, "--no-frames", check=True)
     page = (tmp_path / "r" / "index.html").read_text()
     assert "<script>" not in page and "&lt;script&gt;x&lt;/script&gt;&amp;arm.xml" in page
-    assert "rule 5: freezes: the fingertip moves &lt; 0.03 m/s" in page and RULES[4].why in page
+    assert "rule 6: freezes: the fingertip moves &lt; 0.03 m/s" in page and RULES[5].why in page
     assert page.count("<tr>") == 1 + 2 and "<td>0.850 ± 0.050</td>" in page
     assert "trials: complete 4." in page and page.count("<figure>") == 2  # config + curves
