@@ -37,7 +37,8 @@ def round_(rew, success, curve=None, **diag):
 
 
 def after_tremor(*rounds):
-    """`rounds` after a round without effort that trembled (what called for an effort term)."""
+    """`rounds` after a round without effort that trembled (what called for an effort term);
+    its squared distance keeps a later proposal without effort from repeating it."""
     return [round_(reward(distance_kind="squared"), 0.5, tremor=P.tremor_limit * 2), *rounds]
 
 
