@@ -1,11 +1,13 @@
 """Calibrate a model's effort coefficients to the paper's break weights (`envs/calibration.py`).
 
     python benchmarks/calibrate_effort.py [--model arm] [--efforts dc,jac,ctc,ejk]
-        [--steps 500000] [--seed 0] [--workers 2] [--json]
+        [--steps N] [--start dc=W,...] [--seed 0] [--workers 2] [--json]
 
 For each effort model: PPO trainings on pointing (bonus 8 + exponential distance 1 + the effort
-term under the model's coefficients now) at weights that `envs.calibration.next_weight` picks,
-starting at the paper's break weight, until a working and a failing weight lie a factor 2 apart.
+term under the model's coefficients now; `--steps` defaults to the model's sensitivity budget,
+`effort_sensitivity.STEPS`) at weights that `envs.calibration.next_weight` picks, starting at
+the paper's break weight (or `--start`'s weight: a guess from a similar model saves trainings,
+the result does not depend on it), until a working and a failing weight lie a factor 2 apart.
 Finished trainings are kept in `benchmarks/results/calibrate_effort_runs.json` and reused when
 the script is started again. Prints, and merges into `benchmarks/results/calibrate_effort.json`,
 one line per model: the success per weight, the break weights, and the coefficients to give
@@ -23,6 +25,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 from effort_sensitivity import (  # noqa: E402
     RESULTS,
+    STEPS,
     coefficients_in_use,
     run_one,
     store,
@@ -51,11 +54,20 @@ def parse_args() -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--model", default="arm")
     parser.add_argument("--efforts", default="dc,jac,ctc,ejk")
-    parser.add_argument("--steps", type=int, default=500_000)
+    parser.add_argument("--steps", type=int, help="steps per training (default: STEPS)")
+    parser.add_argument(
+        "--start", default="", help="first weight per effort model, e.g. dc=0.5,jac=0.25"
+    )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--json", action="store_true")
-    return parser.parse_args()
+    args = parser.parse_args()
+    args.steps = args.steps or STEPS.get(args.model, STEPS["mobl26"])
+    try:
+        args.start = {k: float(v) for k, v in (x.split("=") for x in args.start.split(",") if x)}
+    except ValueError:
+        parser.error(f"--start {args.start!r}: write effort=weight pairs, e.g. dc=0.5,jac=0.25")
+    return args
 
 
 def main() -> None:
@@ -75,7 +87,8 @@ def main() -> None:
             for effort in efforts:  # one training in flight per effort model
                 if effort in running.values():
                     continue
-                weight = next_weight(table[effort], PAPER_BREAK_WEIGHT[effort])
+                start = args.start.get(effort, PAPER_BREAK_WEIGHT[effort])
+                weight = next_weight(table[effort], start)
                 if weight is not None and len(running) < args.workers:
                     job = (args.model, TASK, effort, round(weight, 4), args.seed, args.steps)
                     running[pool.submit(run_one, *job)] = effort
