@@ -49,7 +49,7 @@ def run_one(model: str, task: str, effort: str, weight: float, seed: int, steps:
     from envs.evaluation import evaluate
     from envs.rewards import RewardConfig
     from envs.vector import BatchedVecEnv
-    from sweeper.trial import ppo_defaults
+    from sweeper.trial import ppo_defaults, without_log_files
 
     torch.set_num_threads(1)
     reward = RewardConfig(
@@ -71,10 +71,12 @@ def run_one(model: str, task: str, effort: str, weight: float, seed: int, steps:
     digest = hashlib.sha1(repr(key(run)).encode()).hexdigest()[:10]  # the run's identity
     checkpoint = STATE / f"{model}_{effort}_{weight:g}_seed{seed}_{digest}.zip"
     if checkpoint.exists():  # an interrupted run: on from its last checkpoint
-        policy = PPO.load(checkpoint, env=venv, device="cpu")
+        policy = without_log_files(PPO.load(checkpoint, env=venv, device="cpu"))
         print(f"# {checkpoint.name}: continuing at {policy.num_timesteps}", flush=True)
     else:
-        policy = PPO("MlpPolicy", venv, seed=seed, verbose=0, **ppo_defaults(model))
+        policy = without_log_files(
+            PPO("MlpPolicy", venv, seed=seed, verbose=0, **ppo_defaults(model))
+        )
     while policy.num_timesteps < steps:
         policy.learn(
             min(CHECKPOINT_EVERY, steps - policy.num_timesteps), reset_num_timesteps=False

@@ -29,7 +29,7 @@ import torch
 import envs
 from envs.errors import EnvConfigError
 from envs.vector import BatchedVecEnv
-from sweeper.trial import ppo_defaults
+from sweeper.trial import ppo_defaults, without_log_files
 
 TASK = "pointing"
 ROUNDS = 10  # measurement windows of physics, env and vec, taking turns
@@ -87,7 +87,7 @@ def measure(model: str, seconds: float) -> dict:
     from stable_baselines3 import PPO
 
     torch.set_num_threads(1)
-    ppo = PPO("MlpPolicy", vec, seed=0, verbose=0, **ppo_defaults(model))
+    ppo = without_log_files(PPO("MlpPolicy", vec, seed=0, verbose=0, **ppo_defaults(model)))
     ppo.learn(4096)
     ppo_rate = 0.0
     for _ in range(ROUNDS // 2):  # the best of several chunks of two rollouts and updates

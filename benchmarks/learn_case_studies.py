@@ -97,7 +97,7 @@ def learn_typing(reward: dict, budget: int, eval_every: int, seed: int = 0) -> d
     from envs.phrases import EVAL_PHRASES
     from envs.rewards import RewardConfig
     from envs.vector import BatchedVecEnv
-    from sweeper.trial import PPO_DEFAULTS
+    from sweeper.trial import PPO_DEFAULTS, without_log_files
 
     torch.set_num_threads(1)
     config = RewardConfig(distance_kind="exponential", **reward)
@@ -108,7 +108,7 @@ def learn_typing(reward: dict, budget: int, eval_every: int, seed: int = 0) -> d
         "rest_between_keys": REST_BETWEEN_KEYS,
     }
     venv = BatchedVecEnv("typing", N_ENVS, reward=config, seed=seed * 1000, **practice)
-    model = PPO("MlpPolicy", venv, seed=seed, verbose=0, **PPO_DEFAULTS)
+    model = without_log_files(PPO("MlpPolicy", venv, seed=seed, verbose=0, **PPO_DEFAULTS))
     train_s, curve = 0.0, []
     for chunk in training_chunks(budget, eval_every):
         start = time.perf_counter()
@@ -145,12 +145,12 @@ def learn_remote_control(
     from envs.evaluation import evaluate
     from envs.rewards import RewardConfig
     from envs.vector import BatchedVecEnv
-    from sweeper.trial import PPO_DEFAULTS
+    from sweeper.trial import PPO_DEFAULTS, without_log_files
 
     torch.set_num_threads(1)
     config = RewardConfig(distance_kind="exponential", **reward)
     venv = BatchedVecEnv("remote_control", N_ENVS, reward=config, seed=seed * 1000, **task_kwargs)
-    model = PPO("MlpPolicy", venv, seed=seed, verbose=0, **PPO_DEFAULTS)
+    model = without_log_files(PPO("MlpPolicy", venv, seed=seed, verbose=0, **PPO_DEFAULTS))
     eval_env = envs.make("remote_control", reward=config, **task_kwargs)
     train_s, curve = 0.0, []
     for chunk in training_chunks(budget, eval_every):

@@ -59,7 +59,7 @@ def run_seed(arm: str, task: str, seed: int, eval_every: int) -> dict:
     from envs.rewards import RewardConfig
     from envs.tasks.declarations import BUILTIN
     from envs.vector import BatchedVecEnv
-    from sweeper.trial import ppo_defaults
+    from sweeper.trial import ppo_defaults, without_log_files
 
     torch.set_num_threads(1)
     reward = RewardConfig(
@@ -68,11 +68,13 @@ def run_seed(arm: str, task: str, seed: int, eval_every: int) -> dict:
     venv = BatchedVecEnv(task, 16, model=arm, reward=reward, seed=seed * 1000)
     state = STATE / f"{arm}_{task}_{seed}"
     if (state / "model.zip").exists():  # continue an interrupted run
-        model = PPO.load(state / "model.zip", env=venv, device="cpu")
+        model = without_log_files(PPO.load(state / "model.zip", env=venv, device="cpu"))
         progress = json.loads((state / "progress.json").read_text())
         print(f"{arm} {task} seed {seed}: continuing at {model.num_timesteps}", flush=True)
     else:
-        model = PPO("MlpPolicy", venv, seed=seed, verbose=0, **ppo_defaults(arm))
+        model = without_log_files(
+            PPO("MlpPolicy", venv, seed=seed, verbose=0, **ppo_defaults(arm))
+        )
         progress = {"train_s": 0.0, "curve": [], "reached": None, "extra": 0}
     budget = BUDGET.get(arm, BUDGET["mobl26"])[task]
     while model.num_timesteps < budget:

@@ -22,6 +22,7 @@ import gymnasium as gym
 import torch
 from stable_baselines3 import PPO, SAC
 from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 
 import envs
@@ -50,6 +51,13 @@ MODEL_PPO_DEFAULTS: dict[str, dict[str, Any]] = {
     "mobl26": {"policy_kwargs": {"net_arch": [128, 128], "log_std_init": -1.0}},
 }
 MODEL_PPO_DEFAULTS["mobl26_reference"] = MODEL_PPO_DEFAULTS["mobl26"]
+
+
+def without_log_files(model: Any) -> Any:
+    """The SB3 model with its logger writing nowhere: without a log folder, every `learn` call
+    would leave an empty /tmp/SB3-* folder (benchmarks and tests that only read the model)."""
+    model.set_logger(Logger(None, []))
+    return model
 
 
 def ppo_defaults(model: Any) -> dict[str, Any]:

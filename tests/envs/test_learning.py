@@ -8,7 +8,7 @@ import envs
 from envs.evaluation import evaluate
 from envs.rewards import RewardConfig
 from envs.vector import BatchedVecEnv
-from sweeper.trial import PPO_DEFAULTS
+from sweeper.trial import PPO_DEFAULTS, without_log_files
 
 BUDGET = 1_500_000
 TARGET = 0.8
@@ -25,7 +25,7 @@ def test_ppo_learns_pointing_within_budget():
     venv = BatchedVecEnv(
         "pointing", 16, reward=RewardConfig(bonus_weight=8, distance_weight=1), seed=0
     )
-    model = PPO("MlpPolicy", venv, seed=0, verbose=0, **PPO_DEFAULTS)
+    model = without_log_files(PPO("MlpPolicy", venv, seed=0, verbose=0, **PPO_DEFAULTS))
     history = []
     while model.num_timesteps < BUDGET:
         model.learn(100_000, reset_num_timesteps=False)

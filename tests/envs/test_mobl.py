@@ -13,7 +13,7 @@ from envs.evaluation import evaluate
 from envs.models import load_model
 from envs.rewards import RewardConfig
 from envs.vector import BatchedVecEnv
-from sweeper.trial import ppo_defaults
+from sweeper.trial import ppo_defaults, without_log_files
 
 pytestmark = pytest.mark.usefixtures("mobl26_available")
 
@@ -86,7 +86,7 @@ def test_ppo_improves_pointing_on_mobl26():
     torch.set_num_threads(1)
     reward = RewardConfig(bonus_weight=8, distance_weight=1)
     venv = BatchedVecEnv("pointing", 16, model="mobl26", reward=reward, seed=0)
-    model = PPO("MlpPolicy", venv, seed=0, verbose=0, **ppo_defaults("mobl26"))
+    model = without_log_files(PPO("MlpPolicy", venv, seed=0, verbose=0, **ppo_defaults("mobl26")))
 
     def mean_distance():
         env = envs.make("pointing", model="mobl26", reward=reward)

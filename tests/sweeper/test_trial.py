@@ -68,3 +68,21 @@ def test_an_unreadable_checkpoint_is_set_aside_and_the_trial_trains_from_the_sta
     assert result["steps"] == 1024 and result["resumed_from"] == 0
     assert (trial_dir / "checkpoint.unreadable.zip").read_bytes().startswith(b"not a zip")
     assert (trial_dir / "checkpoint.zip").stat().st_size > 1000  # a real one now
+
+
+def test_without_log_files_trains_without_leaving_an_sb3_folder(tmp_path, monkeypatch):
+    import tempfile
+
+    from stable_baselines3 import PPO
+
+    from envs.vector import BatchedVecEnv
+    from sweeper.trial import without_log_files
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))  # where SB3 puts its folders
+    venv = BatchedVecEnv("pointing", 2, seed=0)
+    quiet = without_log_files(PPO("MlpPolicy", venv, n_steps=64, batch_size=64, seed=0))
+    quiet.learn(128)
+    assert list(tmp_path.glob("SB3-*")) == []
+    PPO("MlpPolicy", venv, n_steps=64, batch_size=64, seed=0).learn(128)  # SB3 by itself
+    assert len(list(tmp_path.glob("SB3-*"))) == 1
+    venv.close()
