@@ -67,6 +67,12 @@ def parse_args() -> argparse.Namespace:
         args.start = {k: float(v) for k, v in (x.split("=") for x in args.start.split(",") if x)}
     except ValueError:
         parser.error(f"--start {args.start!r}: write effort=weight pairs, e.g. dc=0.5,jac=0.25")
+    unknown = sorted(set(args.start) - set(args.efforts.split(",")))
+    if unknown or any(w <= 0 for w in args.start.values()):
+        parser.error(
+            f"--start: {unknown or args.start} — name effort models of --efforts, each "
+            "with a weight > 0"
+        )
     return args
 
 
