@@ -25,8 +25,8 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 from effort_sensitivity import (  # noqa: E402
     RESULTS,
-    STEPS,
     coefficients_in_use,
+    default_steps,
     run_one,
     store,
     stored_runs,
@@ -54,7 +54,7 @@ def parse_args() -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--model", default="arm")
     parser.add_argument("--efforts", default="dc,jac,ctc,ejk")
-    parser.add_argument("--steps", type=int, help="steps per training (default: STEPS)")
+    parser.add_argument("--steps", type=int, help="steps per training (default: per model, STEPS)")
     parser.add_argument(
         "--start", default="", help="first weight per effort model, e.g. dc=0.5,jac=0.25"
     )
@@ -62,7 +62,7 @@ def parse_args() -> argparse.Namespace:
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
-    args.steps = args.steps or STEPS.get(args.model, STEPS["mobl26"])
+    args.steps = args.steps or default_steps(args.model)
     try:
         args.start = {k: float(v) for k, v in (x.split("=") for x in args.start.split(",") if x)}
     except ValueError:

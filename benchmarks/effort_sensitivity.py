@@ -39,6 +39,11 @@ STEPS = {"arm": 500_000, "mobl26": 1_600_000}
 CHECKPOINT_EVERY = 25 * 16 * 256  # whole rollouts: chunks train exactly as one learn() call
 
 
+def default_steps(model: str) -> int:
+    """Steps per training for `model`: STEPS, a user model gets mobl26's budget."""
+    return STEPS.get(model, STEPS["mobl26"])
+
+
 def run_one(model: str, task: str, effort: str, weight: float, seed: int, steps: int) -> dict:
     """Train PPO on `task` with bonus 8 + exponential distance 1 + the effort term and evaluate
     it as the paper does; the run's record."""
@@ -158,13 +163,13 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--model", default="arm")
     parser.add_argument("--seeds", type=int, default=2)
-    parser.add_argument("--steps", type=int, help="steps per training (default: STEPS)")
+    parser.add_argument("--steps", type=int, help="steps per training (default: per model, STEPS)")
     parser.add_argument("--efforts", default="dc,ctc,jac,ejk")
     parser.add_argument("--weights", default="0.5,2,10,20")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
-    args.steps = args.steps or STEPS.get(args.model, STEPS["mobl26"])
+    args.steps = args.steps or default_steps(args.model)
     done = {key(r) for r in stored_runs()}
     efforts = args.efforts.split(",")
     in_use = coefficients_in_use(args.model, efforts)
