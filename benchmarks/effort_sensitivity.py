@@ -12,7 +12,8 @@ again; a run interrupted midway continues from its last checkpoint (every CHECKP
 steps, under `runs/bench/effort_sensitivity/`). Prints one line per model:
 `{"model": ..., "task": "choice_reaction", "success": {"dc": {"0.5": s, ...}, ...}}`, s the
 mean success rate over the seeds (per seed under "runs"), and writes those lines to
-`benchmarks/results/effort_sensitivity.json`.
+`benchmarks/results/effort_sensitivity.json` (the model's line after every finished run, so a
+long benchmark's partial results can be read and committed while it runs).
 """
 
 from __future__ import annotations
@@ -159,6 +160,16 @@ def summary(model: str, runs: list[dict], steps: int) -> dict:
     }
 
 
+def write_line(model: str, steps: int) -> dict:
+    """Merge the model's line, from every kept run, into effort_sensitivity.json."""
+    line = summary(model, stored_runs(), steps)
+    path = RESULTS / "effort_sensitivity.json"
+    lines = path.read_text().splitlines() if path.exists() else []
+    lines = [x for x in lines if json.loads(x)["model"] != model] + [json.dumps(line)]
+    path.write_text("\n".join(lines) + "\n")
+    return line
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--model", default="arm")
@@ -188,12 +199,9 @@ def main() -> None:
     with ProcessPoolExecutor(args.workers) as pool:
         for future in as_completed([pool.submit(run_one, *job) for job in todo]):
             store(future.result())  # kept as each finishes
+            write_line(args.model, args.steps)  # partial results readable while it runs
             print(f"# {future.result()}", flush=True)
-    line = summary(args.model, stored_runs(), args.steps)
-    lines_path = RESULTS / "effort_sensitivity.json"
-    lines = lines_path.read_text().splitlines() if lines_path.exists() else []
-    lines = [x for x in lines if json.loads(x)["model"] != args.model] + [json.dumps(line)]
-    lines_path.write_text("\n".join(lines) + "\n")
+    line = write_line(args.model, args.steps)
     if args.json:
         print(json.dumps(line))
         return
