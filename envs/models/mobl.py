@@ -21,7 +21,22 @@ import numpy as np
 
 from envs.errors import EnvConfigError
 from envs.models.arm_model import ArmModel
-from envs.rewards import AUTHORS_EFFORT
+from envs.rewards import EffortCoefficients
+
+# MoBL-26's effort coefficients from `benchmarks/calibrate_effort.py --model mobl26`
+# (benchmarks/results/calibrate_effort.json): break weights on pointing under the authors'
+# coefficients (DC 2.5, JAC 0.018, CTC 0.037, EJK 0.16 at 1.6M steps) moved to the paper's
+# (40, 3.2, 3.2, 14); `mobl26_reference` is the same arm and shares them
+MOBL26_EFFORT = EffortCoefficients(
+    dc_u=0.0094,
+    jac_u=0.0001107,
+    jac_qacc=3.729e-07,
+    ctc_u=0.007546,
+    ctc_dtau=0.0002058,
+    ejk_energy=0.01125,
+    ejk_jerk=0.01125,
+    ejk_work=0.01125,
+)
 
 MOBL26_MUSCLES = (
     "DELT1",
@@ -184,5 +199,5 @@ def build_mobl26(fast: bool = True) -> ArmModel:
         workspace_high=shoulder + np.array([0.75, 0.2, 0.27]) * length,
         work_joints=MOBL_DOF[:4],
         midline_y=midline_y,
-        effort=AUTHORS_EFFORT,  # the authors' coefficients are for this model family
+        effort=MOBL26_EFFORT,
     )
