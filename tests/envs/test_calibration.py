@@ -1,7 +1,9 @@
 """The effort calibration procedure (envs/calibration.py)."""
 
 import dataclasses
+import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,6 +18,8 @@ from envs.calibration import (
 )
 from envs.models import ARM_EFFORT
 from envs.rewards import AUTHORS_EFFORT
+
+RESULTS = Path(__file__).resolve().parents[2] / "benchmarks" / "results"
 
 
 def search(works_below: float, start: float) -> dict[float, float]:
@@ -83,3 +87,15 @@ def test_envs_apply_their_model_s_coefficients():
     env = envs.make("pointing", reward={"effort_model": "dc", "effort_weight": 1.0})
     assert env.unwrapped.sim.effort.coefficients == ARM_EFFORT
     assert dataclasses.asdict(ARM_EFFORT).keys() == dataclasses.asdict(AUTHORS_EFFORT).keys()
+
+
+@pytest.mark.parametrize("model", ["arm", "mobl26", "mobl26_reference"])
+def test_built_in_models_carry_their_committed_calibration(model, request):
+    """The c_i in the code are those the committed calibration run derived (calibrate_effort.py
+    writes them; a re-run that is not copied into the model fails here)."""
+    if model != "arm":
+        request.getfixturevalue("mobl26_available")
+    calibrated = model.removesuffix("_reference")
+    lines = (RESULTS / "calibrate_effort.json").read_text().splitlines()
+    derived = {d["model"]: d["coefficients"] for d in map(json.loads, lines)}[calibrated]
+    assert envs.models.BUILTIN[model]().effort.to_dict() == derived
