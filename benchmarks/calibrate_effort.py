@@ -8,6 +8,8 @@ term under the model's coefficients now; `--steps` defaults to the model's sensi
 `effort_sensitivity.STEPS`) at weights that `envs.calibration.next_weight` picks, starting at
 the paper's break weight (or `--start`'s weight: a guess from a similar model saves trainings,
 the result does not depend on it), until a working and a failing weight lie a factor 2 apart.
+One training per effort model at a time; a worker left free trains the weight after one in
+flight, assuming the search's trend goes on (`envs.calibration.speculate`).
 Finished trainings are kept in `benchmarks/results/calibrate_effort_runs.json` and reused when
 the script is started again. Prints, and merges into `benchmarks/results/calibrate_effort.json`,
 one line per model: the success per weight, the break weights, and the coefficients to give
@@ -32,7 +34,13 @@ from effort_sensitivity import (  # noqa: E402
     stored_runs,
 )
 
-from envs.calibration import PAPER_BREAK_WEIGHT, break_weight, calibrate, next_weight  # noqa: E402
+from envs.calibration import (  # noqa: E402
+    PAPER_BREAK_WEIGHT,
+    break_weight,
+    calibrate,
+    next_weight,
+    speculate,
+)
 
 TASK = "pointing"
 RUNS = RESULTS / "calibrate_effort_runs.json"
@@ -87,24 +95,41 @@ def main() -> None:
         e: successes(stored_runs(RUNS), args.model, e, args.seed, args.steps, in_use[e])
         for e in efforts
     }
-    running: dict = {}
+    running: dict = {}  # future -> (effort model, weight)
+
+    def plan(effort: str) -> float | None:
+        """The next weight to train for `effort`, past those in flight (speculate), or None."""
+        pending = [w for e, w in running.values() if e == effort]
+        assumed = speculate(table[effort], pending)
+        if assumed is None:
+            return None
+        try:
+            weight = next_weight(assumed, start[effort])
+        except ValueError:
+            if pending:  # a speculation past the search's range: wait for the results
+                return None
+            raise
+        return None if weight is None or round(weight, 4) in pending else round(weight, 4)
+
+    start = {e: args.start.get(e, PAPER_BREAK_WEIGHT[e]) for e in efforts}
     with ProcessPoolExecutor(args.workers) as pool:
         while True:
-            for effort in efforts:  # one training in flight per effort model
-                if effort in running.values():
-                    continue
-                start = args.start.get(effort, PAPER_BREAK_WEIGHT[effort])
-                weight = next_weight(table[effort], start)
-                if weight is not None and len(running) < args.workers:
-                    job = (args.model, TASK, effort, round(weight, 4), args.seed, args.steps)
-                    running[pool.submit(run_one, *job)] = effort
+            while len(running) < args.workers:  # fewest in flight first, then speculate
+                in_flight = [e for e, _ in running.values()]
+                plans = ((e, plan(e)) for e in sorted(efforts, key=in_flight.count))
+                effort, weight = next(((e, w) for e, w in plans if w is not None), (None, None))
+                if weight is None:
+                    break
+                job = (args.model, TASK, effort, weight, args.seed, args.steps)
+                running[pool.submit(run_one, *job)] = (effort, weight)
             if not running:
                 break
             finished, _ = wait(running, return_when=FIRST_COMPLETED)
             for future in finished:
                 run = future.result()
                 store(run, RUNS)
-                table[running.pop(future)][float(run["weight"])] = run["success"]
+                del running[future]
+                table[run["effort"]][float(run["weight"])] = run["success"]
                 print(
                     f"# {run['effort']} weight {run['weight']:g}: success {run['success']:.2f}",
                     flush=True,

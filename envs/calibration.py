@@ -12,8 +12,9 @@ The procedure: measure the model's break weight for each effort model with short
 on pointing (`next_weight` picks the weights, doubling or halving from the paper's break weight
 until success crosses 50%; `break_weight` is the geometric mean of the last weight that worked
 and the first that failed) and scale the model's c_i by break weight / the paper's
-(`calibrate`). Pointing calibrates; choice reaction, the paper's sensitivity task, is left to
-check the result (`benchmarks/effort_sensitivity.py`).
+(`calibrate`). With more workers than effort models left to search, `speculate` lets a free
+one train the weight after one still training. Pointing calibrates; choice reaction, the
+paper's sensitivity task, is left to check the result (`benchmarks/effort_sensitivity.py`).
 `benchmarks/calibrate_effort.py --model M` runs it.
 
 Matching effort parts instead (c_i scaled so that ||u||^2, ||qacc||^2, ... of a reaching
@@ -79,6 +80,19 @@ def next_weight(success: dict[float, float], start: float) -> float | None:
     if tried[0] <= start / 2**MAX_DOUBLINGS:
         raise ValueError(f"failure at every weight down to {tried[0]:g}: no break found")
     return tried[0] / 2
+
+
+def speculate(success: dict[float, float], pending: list[float]) -> dict[float, float] | None:
+    """The success rates so far, each weight still training assumed to continue the search's
+    trend (failing while every weight so far failed, working while every one worked), so that
+    a free worker can train the weight after it; None while there is no trend to continue."""
+    if not pending:
+        return success
+    outcomes = {s >= BREAK_SUCCESS for s in success.values()}
+    if len(outcomes) != 1:  # nothing trained yet, or already bisecting
+        return None
+    assumed = 1.0 if outcomes == {True} else 0.0
+    return {**success, **dict.fromkeys(pending, assumed)}
 
 
 def break_weight(success: dict[float, float]) -> float:

@@ -15,6 +15,7 @@ from envs.calibration import (
     break_weight,
     calibrate,
     next_weight,
+    speculate,
 )
 from envs.models import ARM_EFFORT
 from envs.rewards import AUTHORS_EFFORT
@@ -99,3 +100,35 @@ def test_built_in_models_carry_their_committed_calibration(model, request):
     lines = (RESULTS / "calibrate_effort.json").read_text().splitlines()
     derived = {d["model"]: d["coefficients"] for d in map(json.loads, lines)}[calibrated]
     assert envs.models.BUILTIN[model]().effort.to_dict() == derived
+
+
+def test_a_free_worker_trains_the_weight_after_one_in_flight():
+    failing = {0.9: 0.0, 0.45: 0.0}
+    assert next_weight(speculate(failing, [0.225]), 0.9) == pytest.approx(0.1125)
+    assert next_weight(speculate({1.0: 1.0}, [2.0]), 1.0) == 4.0
+    assert speculate(failing, []) == failing  # nothing in flight: the search as it is
+    assert speculate({1.0: 1.0, 4.0: 0.0}, [2.0]) is None  # bisecting: wait
+    assert speculate({}, [3.0]) is None  # no trend yet
+
+
+def test_speculation_finds_the_same_break_in_fewer_rounds():
+    """Two workers, results arriving a round at a time: the bracket of the one-worker search."""
+
+    def rounds(workers: int, works_below: float = 0.1, start: float = 1.0):
+        success: dict[float, float] = {}
+        n = 0
+        while True:
+            batch: list[float] = []
+            while len(batch) < workers and (assumed := speculate(success, batch)) is not None:
+                weight = next_weight(assumed, start)
+                if weight is None or weight in batch:
+                    break
+                batch.append(weight)
+            if not batch:
+                return n, break_weight(success)
+            success.update({w: 1.0 if w < works_below else 0.0 for w in batch})
+            n += 1
+
+    one, two = rounds(1), rounds(2)
+    assert two[1] == pytest.approx(one[1])
+    assert two[0] < one[0]
