@@ -105,10 +105,10 @@ def main() -> None:
             return None
         try:
             weight = next_weight(assumed, start[effort])
-        except ValueError:
+        except ValueError as error:
             if pending:  # a speculation past the search's range: wait for the results
                 return None
-            raise
+            raise SystemExit(f"calibrate_effort: {effort}: {error} (more --steps?)") from error
         return None if weight is None or round(weight, 4) in pending else round(weight, 4)
 
     start = {e: args.start.get(e, PAPER_BREAK_WEIGHT[e]) for e in efforts}
