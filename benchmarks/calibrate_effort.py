@@ -95,6 +95,7 @@ def main() -> None:
         e: successes(stored_runs(RUNS), args.model, e, args.seed, args.steps, in_use[e])
         for e in efforts
     }
+    start = {e: args.start.get(e, PAPER_BREAK_WEIGHT[e]) for e in efforts}
     running: dict = {}  # future -> (effort model, weight)
 
     def plan(effort: str) -> float | None:
@@ -111,7 +112,6 @@ def main() -> None:
             raise SystemExit(f"calibrate_effort: {effort}: {error} (more --steps?)") from error
         return None if weight is None or round(weight, 4) in pending else round(weight, 4)
 
-    start = {e: args.start.get(e, PAPER_BREAK_WEIGHT[e]) for e in efforts}
     with ProcessPoolExecutor(args.workers) as pool:
         while True:
             while len(running) < args.workers:  # fewest in flight first, then speculate
