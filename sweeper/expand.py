@@ -39,7 +39,8 @@ def config_id(spec: SweepSpec, reward: dict[str, Any]) -> str:
         "model": spec.model,
         "task_kwargs": spec.task_kwargs,
         "reward": canonical_reward(reward),
-        "train": spec.train.model_dump(),
+        # unset options added later (None) leave the ids of existing studies as they were
+        "train": spec.train.model_dump(exclude_none=True),
         "evaluation": spec.evaluation.model_dump(),
     }
     digest = hashlib.sha256(json.dumps(payload, sort_keys=True, default=str).encode())

@@ -54,6 +54,8 @@ class TrainSpec(Strict):
     hyperparameters: dict[str, Any] = Field(default_factory=dict)
     eval_every: int = Field(100_000, gt=0)
     checkpoint_every: int = Field(100_000, gt=0)
+    # end training early once an evaluation's objective reaches this value (steps to a target)
+    stop_at: float | None = None
     device: str = "cpu"
 
 

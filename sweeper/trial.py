@@ -196,6 +196,7 @@ class TrialCallback(BaseCallback):
             self.next_eval += self.runner.spec.train.eval_every
             if self.runner.intermediate(self.model, steps):
                 raise TrialPruned(f"pruned at step {steps}")
+            return not self.runner.reached_stop_at()
         return True
 
     def _on_rollout_end(self) -> None:
@@ -258,6 +259,11 @@ class TrialRunner:
         self.curve.append([steps, value])
         self._write(CURVE, json.dumps(self.curve))
         return bool(self.report and self.report(steps, value))
+
+    def reached_stop_at(self) -> bool:
+        """Whether the latest evaluation reached `train.stop_at` (training ends there)."""
+        stop_at = self.spec.train.stop_at
+        return stop_at is not None and bool(self.curve) and self.curve[-1][1] >= stop_at
 
     def _load_checkpoint(self, algorithm: type, venv: VecEnv) -> Any:
         """The model of the latest checkpoint; None (and the file set aside as
@@ -332,10 +338,11 @@ class TrialRunner:
         self.note_progress(self.start_steps)
 
     def _train(self, model: Any) -> None:
-        """Train the steps left to `total_timesteps`; NaN in the policy fails the trial."""
+        """Train the steps left to `total_timesteps` (or until an evaluation reaches
+        `train.stop_at`); NaN in the policy fails the trial."""
         remaining = self.spec.train.total_timesteps - self.start_steps
         try:
-            if remaining > 0:
+            if remaining > 0 and not self.reached_stop_at():
                 model.learn(
                     remaining,
                     callback=TrialCallback(self),

@@ -86,3 +86,36 @@ def test_without_log_files_trains_without_leaving_an_sb3_folder(tmp_path, monkey
     PPO("MlpPolicy", venv, n_steps=64, batch_size=64, seed=0).learn(128)  # SB3 by itself
     assert len(list(tmp_path.glob("SB3-*"))) == 1
     venv.close()
+
+
+def test_stop_at_ends_training_at_the_first_evaluation_that_reaches_it(tmp_path):
+    spec = load_spec(write_spec(tmp_path, steps=8192, extra=""))
+    spec = spec.model_copy(update={"train": spec.train.model_copy(update={"stop_at": 0.0})})
+    (config, *_) = expand(spec)
+    result = run_trial(spec, config.reward, 0, tmp_path / "trial")
+    assert result["steps"] == 1024  # any success rate reaches 0: stopped at the first evaluation
+    assert [step for step, _ in result["curve"]] == [1024]
+
+
+def test_an_unset_stop_at_leaves_the_ids_of_existing_studies_as_they_were(tmp_path):
+    import hashlib
+    import json
+
+    from sweeper.expand import canonical_reward, config_id
+
+    spec = load_spec(write_spec(tmp_path))
+    reward = canonical_reward(expand(spec)[0].reward)
+    before = {  # the id as studies written before `stop_at` existed have it
+        "task": spec.task,
+        "model": spec.model,
+        "task_kwargs": spec.task_kwargs,
+        "reward": reward,
+        "train": spec.train.model_dump(exclude={"stop_at"}),
+        "evaluation": spec.evaluation.model_dump(),
+    }
+    digest = hashlib.sha256(json.dumps(before, sort_keys=True, default=str).encode())
+    assert config_id(spec, reward) == digest.hexdigest()[:12]
+    stopping = spec.model_copy(
+        update={"train": spec.train.model_copy(update={"stop_at": 0.9})}
+    )
+    assert config_id(stopping, reward) != config_id(spec, reward)

@@ -1,0 +1,198 @@
+"""How many seeds learn: N seeds of distance + bonus through the sweeper's own trial path.
+
+    python benchmarks/learn_reliability.py --model mobl26 --task pointing --seeds 8
+        [--budget 1500000] [--hyperparameters '{"learning_rate": 1e-4}'] [--json]
+
+Writes a study (exponential distance 1 + bonus 8, or 0.5 for tracking; no effort; 16 envs; the
+model's PPO defaults with `--hyperparameters` over them) and runs it with `sweeper submit` --
+`sweeper resume` when the study exists, so a run stopped by a crash or the end of a session
+continues where it was and never trains a finished seed again. Each trial evaluates every
+100k steps (5 episodes, as the paper) and stops at 90% success (`train.stop_at`).
+
+Per seed: the learning curve, the steps to 90% success (None: not within the budget) and the
+final diagnostics, in `benchmarks/results/learn_reliability_runs.json`. Per (model, task,
+budget, defaults): one line of `benchmarks/results/learn_reliability.json` with the share of
+seeds that reached 90% and their median steps (a seed that did not counts as slower than all).
+"""
+
+from __future__ import annotations
+
+import argparse
+import fcntl
+import hashlib
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+ROOT = Path(__file__).resolve().parent
+RESULTS = ROOT / "results" / "learn_reliability.json"
+RUNS = ROOT / "results" / "learn_reliability_runs.json"
+STATE = ROOT.parent / "runs" / "reliability"
+BONUS = {"tracking": 0.5}  # the paper's; 8 elsewhere
+TARGET = 0.9
+EVAL_EVERY = 100_000
+SWEEPER = [sys.executable, "-m", "sweeper.cli"]
+
+
+def cpu_name() -> str:
+    for line in Path("/proc/cpuinfo").read_text().splitlines():
+        if line.startswith("model name"):
+            return line.split(":", 1)[1].strip()
+    return "unknown"
+
+
+def defaults_for(model: str, overrides: dict[str, Any]) -> dict[str, Any]:
+    from sweeper.trial import ppo_defaults
+
+    return {**ppo_defaults(model), **overrides}
+
+
+def study_name(model: str, task: str, budget: int, defaults: dict[str, Any]) -> str:
+    digest = hashlib.sha256(json.dumps(defaults, sort_keys=True).encode()).hexdigest()[:8]
+    return f"reliability_{model}_{task}_{budget}_{digest}"
+
+
+def write_spec(name: str, model: str, task: str, seeds: int, budget: int, hyper: dict) -> Path:
+    spec = {
+        "study": name,
+        "task": task,
+        "model": model,
+        "reward": {
+            "bonus_weight": BONUS.get(task, 8.0),
+            "distance_kind": "exponential",
+            "distance_weight": 1.0,
+        },
+        "seeds": list(range(seeds)),
+        "train": {
+            "total_timesteps": budget,
+            "n_envs": 16,
+            "eval_every": EVAL_EVERY,
+            "checkpoint_every": EVAL_EVERY,
+            "stop_at": TARGET,
+            "hyperparameters": hyper,
+        },
+        "evaluation": {"episodes": 5},
+        "storage": f"sqlite:///{STATE / 'reliability.db'}",
+        "artifacts": str(STATE / "trials"),
+    }
+    STATE.mkdir(parents=True, exist_ok=True)
+    path = STATE / f"{name}.yaml"
+    path.write_text(yaml.safe_dump(spec, sort_keys=False))
+    return path
+
+
+def run_study(path: Path, name: str, seeds: int) -> None:
+    """`sweeper submit` the study (`--extend` when it exists: more seeds, or a resume)."""
+    from sweeper.study.storage import open_storage
+    from sweeper.study.store import study_exists
+
+    storage = f"sqlite:///{STATE / 'reliability.db'}"
+    exists = study_exists(open_storage(storage), name)
+    command = [*SWEEPER, "submit", str(path), "--storage", storage, "--max-parallel", "2"]
+    subprocess.run(command + (["--extend"] if exists else []), check=True)
+
+
+def steps_to(curve: list[tuple[int, float]], target: float) -> int | None:
+    return next((step for step, value in curve if value >= target), None)
+
+
+def collect(name: str) -> list[dict[str, Any]]:
+    """Per completed seed of the study: curve, steps to 90%, final metrics and diagnostics."""
+    from sweeper.study.storage import open_storage
+    from sweeper.study.store import load_study, trials
+
+    storage = f"sqlite:///{STATE / 'reliability.db'}"
+    study, _ = load_study(name, open_storage(storage))
+    runs = []
+    for t in trials(study, ("COMPLETE",)):
+        curve = sorted(t.intermediate_values.items())
+        runs.append(
+            {
+                "seed": t.user_attrs["seed"],
+                "curve": [[s, round(v, 3)] for s, v in curve],
+                "steps_to_90": steps_to(curve, TARGET),
+                "steps": t.user_attrs.get("steps"),
+                "metrics": t.user_attrs.get("metrics"),
+                "diagnostics": t.user_attrs.get("diagnostics"),
+            }
+        )
+    return sorted(runs, key=lambda r: r["seed"])
+
+
+def median_steps(values: list[int | None]) -> float | None:
+    """The median, a seed that never reached the target counting as slower than every other
+    (None when such a seed is the median)."""
+    sys.path.insert(0, str(ROOT))
+    from learn_core_tasks import median_or_none
+
+    return median_or_none(values)
+
+
+def summary(model: str, task: str, budget: int, defaults: dict, runs: list[dict]) -> dict:
+    reached = [r["steps_to_90"] for r in runs]
+    return {
+        "model": model,
+        "task": task,
+        "budget": budget,
+        "seeds": [r["seed"] for r in runs],
+        "steps_to_90": reached,
+        "share": round(sum(s is not None for s in reached) / len(runs), 3) if runs else 0.0,
+        "median_steps_to_90": median_steps(reached),
+        "cpu": cpu_name(),
+        "defaults": defaults,
+    }
+
+
+def key(line: dict) -> tuple:
+    return (line["model"], line["task"], line["budget"], json.dumps(line["defaults"], sort_keys=True))
+
+
+def merge(path: Path, line: dict) -> None:
+    """Replace the line of the same (model, task, budget, defaults) or add it, under a lock
+    (invocations side by side)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path.with_suffix(".lock"), "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        lines = [json.loads(s) for s in path.read_text().splitlines() if s] if path.exists() else []
+        lines = [x for x in lines if key(x) != key(line)] + [line]
+        tmp = path.with_suffix(".tmp")
+        tmp.write_text("".join(json.dumps(x) + "\n" for x in lines))
+        os.replace(tmp, path)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--model", default="mobl26")
+    parser.add_argument("--task", default="pointing")
+    parser.add_argument("--seeds", type=int, default=8, help="seeds 0..N-1")
+    parser.add_argument("--budget", type=int, default=1_500_000)
+    parser.add_argument("--hyperparameters", default="{}", help="JSON over the PPO defaults")
+    parser.add_argument("--json", action="store_true")
+    args = parser.parse_args()
+    overrides = json.loads(args.hyperparameters)
+    defaults = defaults_for(args.model, overrides)
+    name = study_name(args.model, args.task, args.budget, defaults)
+    path = write_spec(name, args.model, args.task, args.seeds, args.budget, overrides)
+    run_study(path, name, args.seeds)
+    runs = collect(name)
+    line = summary(args.model, args.task, args.budget, defaults, runs)
+    merge(RESULTS, line)
+    merge(RUNS, {**{k: line[k] for k in ("model", "task", "budget", "defaults")}, "runs": runs})
+    if args.json:
+        print(json.dumps(line))
+        return
+    for r in runs:
+        print(f"seed {r['seed']}: steps to 90% {r['steps_to_90']}, curve {r['curve']}")
+    print(
+        f"{args.model} {args.task}: {line['share']:.0%} of {len(runs)} seeds reach 90% within "
+        f"{args.budget} steps, median {line['median_steps_to_90']}"
+    )
+
+
+if __name__ == "__main__":
+    main()
