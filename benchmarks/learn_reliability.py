@@ -86,7 +86,7 @@ def write_spec(name: str, model: str, task: str, seeds: int, budget: int, hyper:
     return path
 
 
-def run_study(path: Path, name: str, seeds: int) -> None:
+def run_study(path: Path, name: str) -> None:
     """`sweeper submit` the study (`--extend` when it exists: more seeds, or a resume)."""
     from sweeper.study.storage import open_storage
     from sweeper.study.store import study_exists
@@ -149,7 +149,8 @@ def summary(model: str, task: str, budget: int, defaults: dict, runs: list[dict]
 
 
 def key(line: dict) -> tuple:
-    return (line["model"], line["task"], line["budget"], json.dumps(line["defaults"], sort_keys=True))
+    defaults = json.dumps(line["defaults"], sort_keys=True)
+    return (line["model"], line["task"], line["budget"], defaults)
 
 
 def merge(path: Path, line: dict) -> None:
@@ -158,7 +159,8 @@ def merge(path: Path, line: dict) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     with open(path.with_suffix(".lock"), "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
-        lines = [json.loads(s) for s in path.read_text().splitlines() if s] if path.exists() else []
+        text = path.read_text() if path.exists() else ""
+        lines = [json.loads(s) for s in text.splitlines() if s]
         lines = [x for x in lines if key(x) != key(line)] + [line]
         tmp = path.with_suffix(".tmp")
         tmp.write_text("".join(json.dumps(x) + "\n" for x in lines))
@@ -178,7 +180,7 @@ def main() -> None:
     defaults = defaults_for(args.model, overrides)
     name = study_name(args.model, args.task, args.budget, defaults)
     path = write_spec(name, args.model, args.task, args.seeds, args.budget, overrides)
-    run_study(path, name, args.seeds)
+    run_study(path, name)
     runs = collect(name)
     line = summary(args.model, args.task, args.budget, defaults, runs)
     merge(RESULTS, line)

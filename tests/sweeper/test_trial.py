@@ -115,7 +115,5 @@ def test_an_unset_stop_at_leaves_the_ids_of_existing_studies_as_they_were(tmp_pa
     }
     digest = hashlib.sha256(json.dumps(before, sort_keys=True, default=str).encode())
     assert config_id(spec, reward) == digest.hexdigest()[:12]
-    stopping = spec.model_copy(
-        update={"train": spec.train.model_copy(update={"stop_at": 0.9})}
-    )
+    stopping = spec.model_copy(update={"train": spec.train.model_copy(update={"stop_at": 0.9})})
     assert config_id(stopping, reward) != config_id(spec, reward)
