@@ -26,3 +26,18 @@ def unknown_name(field: str, value: object, valid: Iterable[str]) -> EnvConfigEr
 
 class PhysicsError(RuntimeError):
     """A simulation diverged during an episode; the message says where."""
+
+
+def require_positive(task: str, **values: float) -> None:
+    """Refuse an option value that is not > 0, naming the task and the option."""
+    for name, value in values.items():
+        if not value > 0:
+            raise EnvConfigError(f"{task}: {name} {value!r} must be > 0")
+
+
+def require_interval(task: str, name: str, pair: tuple[float, float], low: float = 0.0) -> None:
+    """Refuse a [lo, hi] option unless low <= lo <= hi (two numbers)."""
+    if len(pair) != 2 or not low <= pair[0] <= pair[1]:
+        raise EnvConfigError(
+            f"{task}: {name} {list(pair)!r} must be [lo, hi] with {low:g} <= lo <= hi"
+        )

@@ -39,6 +39,7 @@ from sweeper.study.store import (
 )
 from sweeper.tasks import (
     Trainer,
+    check_reachable,
     run_remote,
     start_ray,
     stop_on_sigterm,
@@ -294,6 +295,7 @@ def submit(
     drivers whose heartbeat is older than `stale_after` s are taken over; `trainer` replaces
     `run_trial` (benchmarks of the orchestration)."""
     url = storage_url or spec.storage
+    check_reachable(address)
     study = prepare(spec, url, extend)
     options = {"stop_at": stop_at, "stale_after": stale_after, "trainer": trainer}
     return _run(study, spec, url, address, max_parallel, progress, **options)
@@ -325,6 +327,7 @@ def resume(
 ) -> dict[str, int]:
     """Finish a stored study, or help the drivers already running it: leftover trials run
     again, finished ones never, live drivers' trials are left to them."""
+    check_reachable(address)
     study, spec = load_study(name, open_storage(storage_url))
     policy = policy_for(spec)
     use_sampler(study, policy.sampler())

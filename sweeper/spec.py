@@ -254,7 +254,7 @@ def _check_hyperparameters(train: TrainSpec) -> None:
             )
 
 
-def _line_of(text: str, loc: tuple) -> int | None:
+def line_of(text: str, loc: tuple) -> int | None:
     """The 1-based line of the YAML key at `loc`, found in the composed node tree."""
     try:
         node = yaml.compose(text, Loader=yaml.SafeLoader)
@@ -297,7 +297,7 @@ def _format(path: str, text: str, error: dict) -> str:
     message = error["msg"].removeprefix("Value error, ")
     if not loc and message.startswith(PREFIXED):  # a check of the whole spec names its field
         loc = tuple(message.partition(":")[0].split("."))
-    line = _line_of(text, tuple(p for p in loc if not p.isdigit()))
+    line = line_of(text, tuple(p for p in loc if not p.isdigit()))
     where = f"{path}:{line}" if line else path
     if error["type"] == "extra_forbidden":
         parent = SweepSpec

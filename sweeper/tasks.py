@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import signal
+import socket
 import threading
 from collections.abc import Callable
 from typing import Any
@@ -13,6 +14,7 @@ import ray
 from sweeper.errors import SweeperError
 from sweeper.spec import SweepSpec
 
+REACH_TIMEOUT_S = 10.0  # how long `--address` may take to accept a connection
 RAY_MAX_RETRIES = 3  # a trial whose worker process dies runs again, from its checkpoint
 # run_trial's signature: (spec, reward, seed, directory, reporter) -> result
 Trainer = Callable[..., dict[str, Any]]
@@ -63,6 +65,23 @@ def warm_workers(n: int, cpus: float) -> None:
     ray.get([_warm_up.options(num_cpus=cpus).remote() for _ in range(n)])
 
 
+def check_reachable(address: str | None, timeout_s: float = REACH_TIMEOUT_S) -> None:
+    """Refuse, before a study is written, a Ray address HOST:PORT where nothing listens (Ray
+    itself would wait a minute and end with its own traceback)."""
+    if not address or address in ("auto", "local"):
+        return
+    host, _, port = address.removeprefix("ray://").rpartition(":")
+    if not port.isdigit():
+        raise SweeperError(f"--address {address!r}: give HOST:PORT of the Ray head (port 6379)")
+    try:
+        socket.create_connection((host, int(port)), timeout=timeout_s).close()
+    except OSError as exc:
+        raise SweeperError(
+            f"--address {address}: no Ray cluster answers there ({exc.strerror or exc}); start "
+            "one with `ray start --head` (docs/cluster.md) or give the head's HOST:PORT"
+        ) from None
+
+
 def start_ray(address: str | None, spec: SweepSpec) -> bool:
     """Connect to a cluster at `address`, or start a local Ray with this machine's CPUs.
 
@@ -84,6 +103,10 @@ def start_ray(address: str | None, spec: SweepSpec) -> bool:
                 f"the Ray cluster at {address} refused this driver's token: set RAY_AUTH_TOKEN "
                 "(or ~/.ray/auth_token) to the cluster's token, which `ray get-auth-token` "
                 f"prints on the head node ({exc})"
+            ) from None
+        except (ConnectionError, TimeoutError, RuntimeError) as exc:
+            raise SweeperError(
+                f"--address {address}: cannot join the Ray cluster ({exc})"
             ) from None
     else:
         ray.init(

@@ -77,8 +77,8 @@ def _load_myoarm() -> mujoco.MjSpec:
         import myo_sim
     except ImportError as exc:
         raise EnvConfigError(
-            "model 'mobl26' needs the optional extra: pip install 'reward-sweeper[mobl]' "
-            "(see docs/tasks-and-models.md: myo-sim is installed with --no-deps)"
+            "model 'mobl26' needs the myo-sim package: pip install --no-deps 'myo-sim==0.2.4' "
+            "(it pins mujoco<4 but runs on mujoco 4; `make venv` installs it so)"
         ) from exc
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

@@ -7,6 +7,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from envs.errors import require_interval, require_positive
 from envs.models.arm_model import moving_root
 from envs.tasks.base import Marker, StepOutcome, TaskSim
 from envs.tasks.declarations import CHOICE_REACTION
@@ -45,6 +46,8 @@ class ChoiceReactionSim(TaskSim):
         button_spacing: float = 0.1,
         **kwargs: Any,
     ) -> None:
+        require_positive("choice_reaction", button_spacing=button_spacing)
+        require_interval("choice_reaction", "force_window", force_window)
         self.force_window = tuple(float(f) for f in force_window)
         self.button_spacing = button_spacing
         self.colour = np.zeros(n, dtype=int)

@@ -6,6 +6,7 @@ from typing import Any
 
 import numpy as np
 
+from envs.errors import require_interval, require_positive
 from envs.tasks.base import Marker, StepOutcome, TaskSim
 from envs.tasks.declarations import POINTING
 from envs.tasks.env import HCIEnv
@@ -34,6 +35,8 @@ class PointingSim(TaskSim):
         radius_range: tuple[float, float] = (0.05, 0.15),
         **kwargs: Any,
     ) -> None:
+        require_positive("pointing", dwell_seconds=dwell_seconds)
+        require_interval("pointing", "radius_range", radius_range, low=1e-3)
         self.dwell_seconds = dwell_seconds
         self.radius_range = tuple(radius_range)
         self.target = np.zeros((n, 3))

@@ -6,6 +6,7 @@ from typing import Any
 
 import numpy as np
 
+from envs.errors import require_interval, require_positive
 from envs.tasks.base import Marker, StepOutcome, TaskSim
 from envs.tasks.declarations import TRACKING
 from envs.tasks.env import HCIEnv
@@ -29,6 +30,8 @@ class TrackingSim(TaskSim):
         frequency_range: tuple[float, float] = (0.1, 0.5),
         **kwargs: Any,
     ) -> None:
+        require_positive("tracking", radius=radius)
+        require_interval("tracking", "frequency_range", frequency_range)
         self.target_radius = radius
         self.frequency_range = tuple(frequency_range)
         self.freq = np.zeros((n, 3, N_SINES))

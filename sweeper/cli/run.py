@@ -10,7 +10,7 @@ from typing import Any
 
 import typer
 
-from sweeper import driver
+from sweeper import driver, preflight
 from sweeper.autotune import trace
 from sweeper.cli.common import StaleOpt, StorageOpt, console, err, fail, progress_bar
 from sweeper.errors import SweeperError
@@ -19,6 +19,7 @@ from sweeper.search import policy_for
 from sweeper.service import cancel as cancel_job
 from sweeper.spec import load_spec, parse_spec
 from sweeper.study.store import counts, load_study, open_storage
+from sweeper.tasks import check_reachable
 
 
 @contextlib.contextmanager
@@ -52,6 +53,7 @@ def validate(file: str) -> None:
     try:
         spec = load_spec(file)
         policy = policy_for(spec, file)
+        preflight.check_values(spec, file)
         first = policy.first_trials()
         info = summary(spec, first, policy.planned(first))
     except SweeperError as exc:
@@ -96,6 +98,8 @@ def submit(
     try:
         spec = load_spec(file)
         policy_for(spec, file)  # before anything is written
+        preflight.check_values(spec, file)
+        check_reachable(address)
         if cluster:
             from sweeper.service import submit_job
 
@@ -129,6 +133,9 @@ def resume(
     """Finish a stored study after a crash or Ctrl-C, or join the drivers running it; finished
     trials never run again, live drivers' trials are left to them."""
     try:
+        _, spec = load_study(study, open_storage(storage))
+        preflight.check_values(spec, f"the stored spec of study {study!r}")
+        check_reachable(address)
         with sweep_progress() as show:
             final = driver.resume(
                 study, storage, address, max_parallel, show, stale_after=stale_after
@@ -169,6 +176,7 @@ def autotune(
     }
     try:
         spec = parse_spec(data, "sweeper autotune")
+        preflight.check_values(spec, "sweeper autotune")
         with sweep_progress() as show:
             driver.submit(spec, storage, address, None, False, show)
         s, _ = load_study(spec.study, open_storage(storage))

@@ -35,6 +35,9 @@ GIVE_UP_AFTER_S = 150  # also bounds SQLite, whose every try may wait its busy t
 APPLICATION_NAME = "reward-sweeper"  # how our PostgreSQL connections name themselves
 log = logging.getLogger(__name__)
 OPEN_ATTEMPTS = 5
+# Optuna's schema revisions (alembic) that the SQL of `sweeper.study.sql` and `records` was
+# written for and tested on; a storage with another revision is refused, not written
+KNOWN_SCHEMAS = ("v3.2.0.a",)
 # what SQLAlchemy says when two processes create a fresh database's tables at once
 SCHEMA_RACE = ("UNIQUE constraint", "already exists", "database is locked")
 
@@ -313,6 +316,22 @@ def open_storage(url: str) -> RetryingStorage:
         )(optuna.storages.RDBStorage, url, engine_kwargs=kwargs)
     except Exception as exc:
         raise StoreError(describe_failure(url, exc)) from None
+    check_schema(url, rdb)
     if url.startswith("sqlite"):
         _serialise_sqlite(rdb)
     return RetryingStorage(rdb)
+
+
+def check_schema(url: str, rdb: optuna.storages.RDBStorage) -> None:
+    """Refuse a storage whose Optuna schema revision this sweeper's SQL does not know."""
+    try:
+        version = rdb.get_current_version()
+    except Exception as exc:
+        raise StoreError(describe_failure(url, exc)) from None
+    if version not in KNOWN_SCHEMAS:
+        raise StoreError(
+            f"{redact(url)}: Optuna schema {version!r} is not one the sweeper's SQL "
+            f"(sweeper/study/sql.py) was written for ({', '.join(KNOWN_SCHEMAS)}); install "
+            f"the Optuna of pyproject.toml (optuna {optuna.__version__} is installed), or "
+            "check sql.py against the new schema and add it to KNOWN_SCHEMAS"
+        )

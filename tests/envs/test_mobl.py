@@ -81,6 +81,16 @@ def test_reference_model_runs_tasks(task):
     assert np.isfinite(reward)
 
 
+# Results differ between CPUs, not only between seeds: MuJoCo's and torch's vectorised kernels
+# round sums differently on different instruction sets (AVX-512 or AVX2, FMA or not), and PPO
+# amplifies last-bit differences over thousands of updates, so one seed on another CPU is
+# another sample of the seed distribution. Mean distance after/before, seeds 0-3, measured on an
+# AMD EPYC VM: 0.72, 0.85, 0.46, 0.39 at 100k steps (seed 0 passed 0.7 on the Intel Xeon VM)
+# and 0.31, 0.55, 0.32, 0.23 at 200k; the bound leaves 0.25 over the worst of them.
+IMPROVE_STEPS = 200_000
+IMPROVE_BOUND = 0.8
+
+
 @pytest.mark.slow
 def test_ppo_improves_pointing_on_mobl26():
     torch.set_num_threads(1)
@@ -93,6 +103,8 @@ def test_ppo_improves_pointing_on_mobl26():
         return evaluate(model, env, episodes=2, seed=12345)["metrics"]["mean_distance"]
 
     before = mean_distance()
-    model.learn(100_000)
+    model.learn(IMPROVE_STEPS)
     after = mean_distance()
-    assert after < 0.7 * before, f"mean distance to targets {before:.3f} m -> {after:.3f} m"
+    assert after < IMPROVE_BOUND * before, (
+        f"mean distance to targets {before:.3f} m -> {after:.3f} m"
+    )

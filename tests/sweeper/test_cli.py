@@ -5,7 +5,7 @@ test_report.py; storage errors: study/test_store.py.)"""
 import pytest
 
 from sweeper.study.store import load_study, open_storage
-from tests.conftest import run_cli
+from tests.conftest import ROOT, run_cli
 from tests.helpers.made_study import made_study
 
 SPEC = {"study": "made", "task": "pointing", "reward": {"bonus_weight": [0, 8]}, "seeds": 1}
@@ -24,10 +24,65 @@ def store(tmp_path_factory):
     study, _ = load_study("made", open_storage(url))
     numbers = {t.state.name: t.number for t in study.get_trials()}
     (folder / "grid.yaml").write_text("study: grid\ntask: pointing\n")
+    for name, text in BAD_VALUES.items():
+        (folder / f"{name}.yaml").write_text(f"study: {name}\n{text}")
     return {"folder": folder, "url": url, "failed": numbers["FAIL"], "done": numbers["COMPLETE"]}
 
 
+# values of the right type that no trial could run with (preflight.check_values)
+BAD_VALUES = {
+    "lr": "train:\n  hyperparameters: {learning_rate: -1, n_steps: 0}\n",
+    "steps": "train:\n  hyperparameters:\n    n_steps: 0\n",
+    "batch": "train:\n  n_envs: 1\n  hyperparameters: {n_steps: 1, batch_size: 2}\n",
+    "hands": "task: typing\ntask_kwargs: {hands: 3}\n",
+    "dwell": "task: pointing\ntask_kwargs:\n  dwell_seconds: -1\n",
+    "eval_hands": "task: typing\nevaluation:\n  task_kwargs: {hands: 3}\n",
+    "xml": "model: {xml: /nonexistent/arm.xml, end_effector: tip}\n",
+    "site": "model: {xml: ENVS/models/arm.xml, end_effector: tip}\n".replace(
+        "ENVS", str(ROOT / "envs")
+    ),
+}
 BAD = {
+    "validate a negative learning rate": (
+        ["validate", "{folder}/lr.yaml"],
+        ["lr.yaml:3: train.hyperparameters.learning_rate: -1 is out of range", "fix the value"],
+    ),
+    "submit n_steps 0": (
+        ["submit", "{folder}/steps.yaml", "--storage", "sqlite:///{folder}/new.db"],
+        ["steps.yaml:4: train.hyperparameters.n_steps: 0 is out of range", "greater than"],
+    ),
+    "submit what PPO refuses": (
+        ["submit", "{folder}/batch.yaml", "--storage", "sqlite:///{folder}/new.db"],
+        ["batch.yaml:4: train.hyperparameters: PPO refuses", "`n_steps * n_envs` must be"],
+    ),
+    "validate too many hands": (
+        ["validate", "{folder}/hands.yaml"],
+        ["hands.yaml:3: task_kwargs: the task refuses {{'hands': 3}}", "must be 1 or 2"],
+    ),
+    "submit a negative dwell": (
+        ["submit", "{folder}/dwell.yaml", "--storage", "sqlite:///{folder}/new.db"],
+        ["dwell.yaml:3: task_kwargs:", "dwell_seconds -1 must be > 0"],
+    ),
+    "validate evaluation options": (
+        ["validate", "{folder}/eval_hands.yaml"],
+        ["eval_hands.yaml:4: evaluation.task_kwargs: the task refuses", "must be 1 or 2"],
+    ),
+    "submit a model file that does not exist": (
+        ["submit", "{folder}/xml.yaml", "--storage", "sqlite:///{folder}/new.db"],
+        ["xml.yaml:2: model: model xml '/nonexistent/arm.xml' does not exist", "give a path"],
+    ),
+    "validate an unknown end effector": (
+        ["validate", "{folder}/site.yaml"],
+        ["site.yaml:2: model:", "'tip' is not known; valid: fingertip"],
+    ),
+    "submit to an address where nothing listens": (
+        ["submit", "{folder}/grid.yaml", "--address", "127.0.0.1:1", "--storage", "{url}"],
+        ["--address 127.0.0.1:1: no Ray cluster answers there", "ray start --head"],
+    ),
+    "resume at an address where nothing listens": (
+        ["resume", "made", "--address", "127.0.0.1:1", "--storage", "{url}"],
+        ["--address 127.0.0.1:1: no Ray cluster answers there"],
+    ),
     "results format": (
         ["results", "made", "--format", "xml", "--storage", "{url}"],
         ["--format 'xml': use table, csv or json"],

@@ -122,6 +122,14 @@ def test_a_study_without_a_stored_spec_is_refused_naming_it(tmp_path, monkeypatc
         load_study("empty", storage)
 
 
+def test_a_storage_of_an_unknown_optuna_schema_is_refused_naming_it(tmp_path, monkeypatch):
+    url = f"sqlite:///{tmp_path / 'sweeps.db'}"
+    open_storage(url)  # created by the installed Optuna: its schema is a known one
+    monkeypatch.setattr("sweeper.study.storage.KNOWN_SCHEMAS", ("v0.0.0",))
+    with pytest.raises(StoreError, match=r"Optuna schema 'v3\.2\.0\.a' is not one .*v0\.0\.0"):
+        open_storage(url)
+
+
 def test_cli_storage_error_exits_2_without_password(tmp_path):
     proc = run_cli("status", "--storage", "postgresql+psycopg://bob:hunter2@127.0.0.1:1/x")
     assert proc.returncode == 2
