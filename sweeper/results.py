@@ -92,12 +92,13 @@ def trials(study: Study, where: str | None = None) -> list[dict[str, Any]]:
     return records
 
 
-def mean_sem(values: list[float]) -> dict[str, float]:
-    """Mean and standard error of the mean (sample standard deviation / sqrt(n); 0 for one)."""
+def mean_sem(values: list[float]) -> dict[str, float | None]:
+    """Mean and standard error of the mean (sample standard deviation / sqrt(n); None for one
+    value, where it is undefined)."""
     n = len(values)
     mean = sum(values) / n
     if n < 2:
-        return {"mean": mean, "sem": 0.0}
+        return {"mean": mean, "sem": None}
     var = sum((v - mean) ** 2 for v in values) / (n - 1)
     return {"mean": mean, "sem": math.sqrt(var / n)}
 

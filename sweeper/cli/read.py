@@ -128,11 +128,16 @@ def results_cmd(
     _print_rows(flat, format, f"{study}: {spec.task}")
 
 
+def sem_text(sem: float | None) -> str:
+    """A standard error as the table shows it: '—' where one seed leaves it undefined."""
+    return "—" if sem is None else f"{sem:.3f}"
+
+
 def config_metric_columns(metrics: dict[str, dict[str, float]], numeric: bool) -> dict:
     """A config's metrics as columns: "mean ± sem" strings for the table, or numbers in
     METRIC_mean and METRIC_sem columns (CSV: pandas and spreadsheets read them as numbers)."""
     if not numeric:
-        return {k: f"{v['mean']:.3f} ± {v['sem']:.3f}" for k, v in metrics.items()}
+        return {k: f"{v['mean']:.3f} ± {sem_text(v['sem'])}" for k, v in metrics.items()}
     return {f"{k}_{part}": v[part] for k, v in metrics.items() for part in ("mean", "sem")}
 
 

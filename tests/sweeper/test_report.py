@@ -183,3 +183,11 @@ def test_page_escapes_user_text_and_keeps_the_trace_and_the_table(tmp_path):
     assert "rule 6: freezes: the fingertip moves &lt; 0.03 m/s" in page and RULES[5].why in page
     assert page.count("<tr>") == 1 + 2 and "<td>0.850 ± 0.050</td>" in page
     assert "trials: complete 4." in page and page.count("<figure>") == 2  # config + curves
+
+
+def test_a_config_of_one_seed_shows_no_standard_error(tmp_path):
+    spec = {"study": "one", "task": "pointing", "reward": {"bonus_weight": [0, 8]}, "seeds": 1}
+    url = made_study(tmp_path, spec, lambda r, s: {"metrics": {"success_rate": 0.5}})
+    run_cli("report", "one", "--out", tmp_path / "r", "--storage", url, "--no-frames", check=True)
+    page = (tmp_path / "r" / "index.html").read_text()
+    assert page.count("<td>0.500 ± —</td>") == 2 and "± 0.000" not in page

@@ -112,7 +112,7 @@ def test_by_config_is_mean_and_sem_over_the_completed_seeds(store):
         assert c["n_seeds"] == n
         assert m["mean"] == pytest.approx(mean) and m["sem"] == pytest.approx(sem)
         assert "only_seed_0" not in c["metrics"]
-    assert results.mean_sem([0.4]) == {"mean": 0.4, "sem": 0.0}
+    assert results.mean_sem([0.4]) == {"mean": 0.4, "sem": None}  # undefined for one seed
 
 
 def test_csv_by_config_has_numeric_mean_and_sem_columns(store):
@@ -131,3 +131,14 @@ def test_csv_by_config_has_numeric_mean_and_sem_columns(store):
     assert "0.700 ± 0.058" in table
     grouped = json.loads(run_cli(*args, "--format", "json", "--where", "seed < 2").stdout)
     assert [c["n_seeds"] for c in grouped["configs"]] == [2, 2, 2, 2]
+
+
+def test_one_seed_has_no_standard_error_in_any_format(store):
+    args = ("results", "made", "--storage", store["url"], "--by-config", "--where", "seed < 1")
+    grouped = json.loads(run_cli(*args, "--format", "json", check=True).stdout)
+    assert {c["n_seeds"] for c in grouped["configs"]} == {1}
+    assert {c["metrics"]["success_rate"]["sem"] for c in grouped["configs"]} == {None}
+    rows = list(csv.DictReader(io.StringIO(run_cli(*args, "--format", "csv", check=True).stdout)))
+    assert rows and {r["success_rate_sem"] for r in rows} == {""}
+    table = run_cli(*args, check=True).stdout
+    assert "± —" in table and "± 0.000" not in table
