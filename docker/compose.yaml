@@ -1,13 +1,17 @@
-# A Ray cluster with PostgreSQL and optuna-dashboard on one host or a swarm (Ray >= 2.61 wants
-# the same token on every node and client: any long random string, e.g. `openssl rand -hex 32`):
-#   export RAY_AUTH_TOKEN=...
+# A Ray cluster with PostgreSQL and optuna-dashboard on one host or a swarm. Closed by default:
+# it refuses to start without a Ray token and the PostgreSQL and MinIO passwords (each any long
+# random string, e.g. `openssl rand -hex 32`; Ray >= 2.61 wants the same token on every node
+# and client), and publishes its ports on 127.0.0.1 only (BIND_ADDRESS=0.0.0.0 publishes them
+# on every interface: read docs/cluster.md, "Exposing the cluster", first):
+#   export RAY_AUTH_TOKEN=... POSTGRES_PASSWORD=... MINIO_ROOT_PASSWORD=...
 #   docker compose -f docker/compose.yaml -p reward-sweeper up -d --scale ray-worker=4
 #   docker compose -f docker/compose.yaml -p reward-sweeper exec ray-head \
 #       sweeper submit /opt/reward-sweeper/studies/pointing_components.yaml --address ray-head:6379
-# Ray dashboard: http://localhost:8265, optuna-dashboard: http://localhost:8080.
+# Ray dashboard: http://127.0.0.1:8265, optuna-dashboard: http://127.0.0.1:8080 (neither asks
+# for a login: reach them from elsewhere through an SSH tunnel, see docs/cluster.md).
 # Artifacts: `artifacts: /work/runs` in a spec uses the shared volume `artifacts` (one host, or
 # a volume every node of a swarm mounts); `artifacts: s3://sweeps/runs` uses the MinIO object
-# store below (no shared filesystem; MinIO console: http://localhost:9001). Every sweeper
+# store below (no shared filesystem; MinIO console: http://127.0.0.1:9001). Every sweeper
 # service gets MinIO's endpoint and credentials as the AWS_* variables that S3 clients read;
 # set SWEEPER_ARTIFACTS=s3://sweeps/runs for the dashboard to serve the trials' files from there.
 x-sweeper: &sweeper
@@ -16,12 +20,12 @@ x-sweeper: &sweeper
     dockerfile: docker/Dockerfile
   image: reward-sweeper:latest
   environment:
-    SWEEPER_STORAGE: postgresql+psycopg://sweeper:${POSTGRES_PASSWORD:-sweeper}@postgres:5432/sweeps
+    SWEEPER_STORAGE: postgresql+psycopg://sweeper:${POSTGRES_PASSWORD:?set POSTGRES_PASSWORD to a long random string, the password of the sweeps database}@postgres:5432/sweeps
     MUJOCO_GL: egl
     RAY_AUTH_TOKEN: ${RAY_AUTH_TOKEN:?set RAY_AUTH_TOKEN to a long random string, the token of this Ray cluster}
     AWS_ENDPOINT_URL: http://minio:9000
     AWS_ACCESS_KEY_ID: ${MINIO_ROOT_USER:-sweeper}
-    AWS_SECRET_ACCESS_KEY: ${MINIO_ROOT_PASSWORD:-sweeper-minio}
+    AWS_SECRET_ACCESS_KEY: ${MINIO_ROOT_PASSWORD:?set MINIO_ROOT_PASSWORD to a long random string (8+ characters), the MinIO secret key}
     AWS_DEFAULT_REGION: us-east-1
   volumes:
     - artifacts:/work/runs
@@ -37,7 +41,7 @@ services:
     image: postgres:16
     environment:
       POSTGRES_USER: sweeper
-      POSTGRES_PASSWORD: ${POSTGRES_PASSWORD:-sweeper}
+      POSTGRES_PASSWORD: ${POSTGRES_PASSWORD:?set POSTGRES_PASSWORD to a long random string, the password of the sweeps database}
       POSTGRES_DB: sweeps
     volumes:
       - pgdata:/var/lib/postgresql/data
@@ -52,11 +56,11 @@ services:
     command: server /data --console-address :9001
     environment:
       MINIO_ROOT_USER: ${MINIO_ROOT_USER:-sweeper}
-      MINIO_ROOT_PASSWORD: ${MINIO_ROOT_PASSWORD:-sweeper-minio}
+      MINIO_ROOT_PASSWORD: ${MINIO_ROOT_PASSWORD:?set MINIO_ROOT_PASSWORD to a long random string (8+ characters), the MinIO secret key}
     volumes:
       - minio:/data
     ports:
-      - "9001:9001"
+      - "${BIND_ADDRESS:-127.0.0.1}:9001:9001"
     healthcheck:
       test: ["CMD", "mc", "ready", "local"]
       interval: 5s
@@ -70,7 +74,7 @@ services:
         condition: service_healthy
     environment:
       MINIO_ROOT_USER: ${MINIO_ROOT_USER:-sweeper}
-      MINIO_ROOT_PASSWORD: ${MINIO_ROOT_PASSWORD:-sweeper-minio}
+      MINIO_ROOT_PASSWORD: ${MINIO_ROOT_PASSWORD:?set MINIO_ROOT_PASSWORD to a long random string (8+ characters), the MinIO secret key}
     entrypoint: >
       sh -c 'mc alias set local http://minio:9000 "$$MINIO_ROOT_USER" "$$MINIO_ROOT_PASSWORD"
       && mc mb --ignore-existing local/sweeps'
@@ -81,7 +85,7 @@ services:
       ray start --head --block --port=6379 --dashboard-host=0.0.0.0 --dashboard-port=8265
       --num-cpus=${HEAD_CPUS:-1} --disable-usage-stats
     ports:
-      - "8265:8265"
+      - "${BIND_ADDRESS:-127.0.0.1}:8265:8265"
 
   ray-worker:
     <<: *sweeper
@@ -98,7 +102,7 @@ services:
     <<: *sweeper
     command: sweeper dashboard --host 0.0.0.0 --port 8080 --artifacts ${SWEEPER_ARTIFACTS:-/work/runs}
     ports:
-      - "8080:8080"
+      - "${BIND_ADDRESS:-127.0.0.1}:8080:8080"
 
 volumes:
   artifacts:

@@ -97,7 +97,9 @@ def config_figure(configs: list[dict[str, Any]], metric: str) -> Figure:
     for x, c in enumerate(rows):
         colour, marker = _style(c["params"])
         m = c["metrics"][metric]
-        ax.errorbar([x], [m["mean"]], yerr=[m["sem"] or 0.0], fmt=marker, color=colour, ms=8, capsize=4)
+        ax.errorbar(
+            [x], [m["mean"]], yerr=[m["sem"] or 0.0], fmt=marker, color=colour, ms=8, capsize=4
+        )
     ax.set_xticks(range(len(rows)), [label(c["params"]) for c in rows], rotation=40, ha="right")
     ax.set_ylabel(metric.replace("_", " "))
     ax.set_title(f"{metric.replace('_', ' ')} per reward configuration\n(mean ± SEM over seeds)")
