@@ -296,17 +296,17 @@ def submit(
     `run_trial` (benchmarks of the orchestration)."""
     url = storage_url or spec.storage
     check_reachable(address)
-    study = prepare(spec, url, extend)
+    study = prepare(spec, url, extend, local_workers=address is None)
     options = {"stop_at": stop_at, "stale_after": stale_after, "trainer": trainer}
     return _run(study, spec, url, address, max_parallel, progress, **options)
 
 
-def prepare(spec: SweepSpec, url: str, extend: bool = False) -> Study:
+def prepare(spec: SweepSpec, url: str, extend: bool = False, local_workers: bool = True) -> Study:
     """The study of `spec` in the storage, created or checked against the stored spec (and
     extended with `extend`), with its search policy's first trials enqueued."""
     policy = policy_for(spec)
+    artifacts.check_writable(spec.artifacts, local_workers)  # before the storage is made
     storage = open_storage(url)
-    artifacts.check_writable(spec.artifacts)
     study, old = create_or_load(spec, storage, policy.sampler())
     if old is not None:
         check_same_spec(old, spec, extend)

@@ -31,7 +31,7 @@ def submit_job(spec: SweepSpec, storage_url: str, cluster: str, extend: bool = F
     """Create (or extend) the study here, then run its driver on the cluster; returns the job
     id. The storage URL reaches the job as an environment variable, never on its command line;
     the cluster must reach that storage (PostgreSQL for a real cluster)."""
-    study = prepare(spec, storage_url, extend)
+    study = prepare(spec, storage_url, extend, local_workers=False)  # the nodes write there
     running = job_state(study)
     if running in ("PENDING", "RUNNING"):
         job = study.user_attrs[JOB_ATTR]["job_id"]

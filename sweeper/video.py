@@ -10,6 +10,7 @@ from typing import Any
 import imageio.v2 as imageio
 import numpy as np
 
+from envs.errors import EnvConfigError
 from envs.rewards import RewardConfig
 from sweeper.errors import SweeperError
 from sweeper.spec import SweepSpec
@@ -48,12 +49,24 @@ class Policy:
             ) from None
         self.spec = spec
         reward = RewardConfig.from_dict(trial.user_attrs["reward"])
-        self.env = make_env(spec, reward, evaluation=True)
+        try:
+            self.env = make_env(spec, reward, evaluation=True)
+        except EnvConfigError as exc:
+            raise SweeperError(
+                f"trial {trial.number}: its env cannot be built as the study's spec describes "
+                f"it ({exc}); a moved model file must be put back where the spec names it"
+            ) from None
         if not hasattr(self.env, "sim"):
             raise SweeperError(
                 f"task {spec.task!r} is not a built-in task; videos need its MuJoCo simulation"
             )
-        self.model = ALGORITHMS[spec.train.algorithm].load(model, device="cpu")
+        try:
+            self.model = ALGORITHMS[spec.train.algorithm].load(model, device="cpu")
+        except Exception as exc:  # a zip, pickle or torch error of a damaged file
+            raise SweeperError(
+                f"trial {trial.number}: trained model {path!r} is damaged and cannot be loaded "
+                f"({type(exc).__name__}: {exc}); train the trial again (a new study)"
+            ) from None
 
     def steps(self, episode: int) -> Iterator[None]:
         """Play evaluation episode `episode` (same seeds as the evaluation), one yield per step,

@@ -174,6 +174,8 @@ def report(
         page = build(s, spec, Path(out), frames, lambda msg: err.print(msg, highlight=False))
     except SweeperError as exc:
         fail(exc)
+    except OSError as exc:
+        fail(SweeperError(f"--out {out!r}: cannot write the report there ({exc.strerror or exc})"))
     console.print(f"open {page}", highlight=False, soft_wrap=True)
 
 
@@ -191,6 +193,8 @@ def video(
 
     if Path(out).suffix.lower() != ".mp4":
         fail(SweeperError(f"--out {out!r}: the video is written as mp4; name it FILE.mp4"))
+    if not Path(out).resolve().parent.is_dir():
+        fail(SweeperError(f"--out {out!r}: no folder {str(Path(out).parent)!r}; create it first"))
     try:
         s, spec = load_study(study, open_storage(storage))
         found = trial_by_number(s, trial)
@@ -211,6 +215,8 @@ def video(
             )
     except SweeperError as exc:
         fail(exc)
+    except OSError as exc:
+        fail(SweeperError(f"--out {out!r}: cannot write the video there ({exc.strerror or exc})"))
     console.print(f"{out}: {n} frames, {episodes} episode(s)", highlight=False, soft_wrap=True)
 
 

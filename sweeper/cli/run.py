@@ -25,15 +25,21 @@ from sweeper.tasks import check_reachable
 @contextlib.contextmanager
 def sweep_progress() -> Iterator[driver.Progress]:
     """The sweep's live progress on stderr: a bar of trials done, those running, failed and
-    pruned, and the driver's ETA (from the trials finished so far)."""
+    pruned, and the driver's ETA (from the trials finished so far). The bar appears with the
+    first progress, so a sweep refused before it starts prints its error alone."""
     from rich.progress import TextColumn
 
     states = "running {task.fields[running]}  failed {task.fields[failed]}  pruned "
     fields = TextColumn(states + "{task.fields[pruned]}  ETA {task.fields[eta]}")
-    with progress_bar("trials", "done", fields) as bar:
-        task = bar.add_task("sweep", total=None, running=0, failed=0, pruned=0, eta="?")
+    with contextlib.ExitStack() as stack:
+        shown: list[Any] = []
 
         def show(p: dict[str, Any]) -> None:
+            if not shown:
+                bar = stack.enter_context(progress_bar("trials", "done", fields))
+                zero = {"running": 0, "failed": 0, "pruned": 0, "eta": "?"}
+                shown[:] = [bar, bar.add_task("sweep", total=None, **zero)]
+            bar, task = shown
             eta = f"{p['eta_s'] / 60:.1f} min" if p["eta_s"] is not None else "?"
             bar.update(
                 task,

@@ -83,10 +83,14 @@ def failure(location: str, what: str, exc: Exception) -> ArtifactError:
     )
 
 
-def check_writable(location: str) -> None:
-    """Write and remove a probe object at a remote `location` (local folders: nothing to do),
-    so that a missing bucket or credential stops the driver before any trial runs."""
-    if local_path(location) is not None:
+def check_writable(location: str, local_workers: bool = True) -> None:
+    """Write and remove a probe object at `location`, so that a missing bucket or credential,
+    or a local folder that cannot be made, stops the driver before any trial runs. A local
+    folder is probed only where the workers are local (on a cluster it is the nodes')."""
+    folder = local_path(location)
+    if folder is not None:
+        if local_workers:
+            _probe_folder(folder.resolve(), location)
         return
     probe = join(location, f".sweeper-probe-{uuid.uuid4().hex[:8]}")
     try:
@@ -95,6 +99,32 @@ def check_writable(location: str) -> None:
         fs.rm_file(path)
     except Exception as exc:
         raise failure(location, "write there", exc) from None
+
+
+def _probe_folder(folder: Path, location: str) -> None:
+    """Make `folder` (and what is missing above it), write a file there, and remove all that
+    was made: the check leaves the disk as it was."""
+    missing = []
+    while not folder.exists() and folder != folder.parent:
+        missing.append(folder)
+        folder = folder.parent
+    made: list[Path] = []
+    try:
+        for d in reversed(missing):
+            d.mkdir()
+            made.append(d)
+        probe = (made[-1] if made else folder) / f".sweeper-probe-{uuid.uuid4().hex[:8]}"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        raise ArtifactError(
+            f"artifacts {location!r}: cannot write there ({exc.strerror or exc}: "
+            f"{exc.filename or folder}); give a folder this user can create and write, or an "
+            "s3:// location"
+        ) from None
+    finally:
+        for d in reversed(made):
+            d.rmdir()
 
 
 def join(location: str, *parts: str) -> str:

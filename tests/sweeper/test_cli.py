@@ -142,3 +142,71 @@ def test_bad_input_exits_2_names_the_problem_and_writes_nothing(store, case):
         assert text.format(**store) in message, message
     assert "Traceback" not in proc.stderr and proc.stdout == ""
     assert sorted(p.name for p in folder.rglob("*")) == before  # no file made (v.mp4, a.db...)
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory):
+    """One real trial (1024 steps) of a user model whose MJCF file lies beside the study."""
+    folder = tmp_path_factory.mktemp("trained")
+    xml = folder / "lab" / "arm.xml"
+    xml.parent.mkdir()
+    xml.write_text((ROOT / "envs" / "models" / "arm.xml").read_text())
+    (folder / "lab.yaml").write_text(
+        f"study: lab\ntask: pointing\nmodel: {{xml: {xml}, end_effector: fingertip}}\n"
+        "train: {total_timesteps: 1024, n_envs: 4, eval_every: 1024, checkpoint_every: 1024,\n"
+        "  hyperparameters: {n_steps: 128, batch_size: 128, n_epochs: 1}}\n"
+        f"evaluation: {{episodes: 1}}\nartifacts: {folder / 'runs'}\n"
+    )
+    url = f"sqlite:///{folder / 'lab.db'}"
+    run_cli("submit", folder / "lab.yaml", "--storage", url, cwd=folder, check=True)
+    (model,) = folder.glob("runs/lab/*/final_model.zip")
+    return {"folder": folder, "url": url, "xml": xml, "model": model}
+
+
+def refused(proc, *expected):
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in proc.stderr, proc.stderr
+    for text in expected:
+        assert text in " ".join(proc.stderr.split()), proc.stderr
+
+
+@pytest.mark.slow
+def test_a_moved_model_file_or_a_damaged_policy_is_one_line_and_exit_2(trained):
+    folder, url = trained["folder"], trained["url"]
+    video = ("video", "lab", "0", "--out", folder / "v.mp4", "--storage", url)
+    moved = trained["xml"].with_name("moved.xml")
+    trained["xml"].rename(moved)
+    try:
+        refused(run_cli(*video), "trial 0: its env cannot be built", "does not exist")
+        refused(
+            run_cli("resume", "lab", "--storage", url),
+            "the stored spec of study 'lab'",
+            "model: model xml",
+        )
+        page = run_cli("report", "lab", "--out", folder / "r", "--storage", url)
+        assert (
+            page.returncode == 0 and "no frames: trial 0: its env cannot be built" in page.stderr
+        )
+    finally:
+        moved.rename(trained["xml"])
+    saved = trained["model"].read_bytes()
+    trained["model"].write_bytes(saved[: len(saved) // 2])  # a copy cut short
+    try:
+        refused(run_cli(*video), f"trained model '{trained['model']}' is damaged")
+    finally:
+        trained["model"].write_bytes(saved)
+    refused(
+        run_cli("video", "lab", "0", "--out", folder / "none" / "v.mp4", "--storage", url),
+        "no folder",
+    )
+    refused(run_cli("report", "lab", "--out", "/proc/report", "--storage", url), "cannot write")
+    assert not (folder / "v.mp4").exists()
+
+
+def test_an_artifacts_folder_that_cannot_be_made_stops_submit_before_the_store(tmp_path):
+    (tmp_path / "afile").write_text("")
+    (tmp_path / "w.yaml").write_text(f"study: w\nartifacts: {tmp_path / 'afile' / 'runs'}\n")
+    proc = run_cli("submit", tmp_path / "w.yaml", "--storage", f"sqlite:///{tmp_path / 'w.db'}")
+    refused(proc, "artifacts", "cannot write there", "give a folder this user can create")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["afile", "w.yaml"]
