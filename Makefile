@@ -36,8 +36,9 @@ system-deps:
 test: venv
 	$(BIN)/python -m pytest -q --durations=15
 
+# everything that starts no Ray and trains nothing, on both cores
 test-fast: venv
-	$(BIN)/python -m pytest -q -m "not slow"
+	$(BIN)/python -m pytest -q -m "not slow" -n 2
 
 demo: venv
 	$(BIN)/sweeper submit studies/pointing_quick.yaml --storage sqlite:///demo.db

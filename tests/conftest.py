@@ -64,6 +64,25 @@ def write_spec(
     return path
 
 
+def invoke_cli(*args, cwd=None, check=False):
+    """The CLI run in this process (no interpreter start-up and imports per call, for the many
+    bad-input cases; `run_cli` runs it as a user does). Returns what `run_cli` returns."""
+    import contextlib
+    from types import SimpleNamespace
+
+    from typer.testing import CliRunner
+
+    from sweeper.cli import app
+
+    with contextlib.chdir(cwd or ROOT):
+        result = CliRunner().invoke(app, [str(a) for a in args])
+    if result.exception is not None and not isinstance(result.exception, SystemExit):
+        raise result.exception
+    if check and result.exit_code != 0:
+        raise AssertionError(f"sweeper {args} failed ({result.exit_code}):\n{result.output}")
+    return SimpleNamespace(returncode=result.exit_code, stdout=result.stdout, stderr=result.stderr)
+
+
 def run_cli(*args, cwd=None, check=False, timeout=600):
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     proc = subprocess.run(

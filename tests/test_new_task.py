@@ -9,6 +9,7 @@ from typing import Any
 
 import mujoco
 import numpy as np
+import pytest
 import yaml
 
 from envs.tasks.base import Marker, StepOutcome, TaskSim
@@ -18,6 +19,9 @@ from envs.tasks.records import row_norm
 from tests.conftest import run_cli
 from tests.helpers.user_model import write_user_model
 from tests.sweeper.test_sweep_e2e import load
+
+# starts Ray and trains: `make test-fast` leaves it out
+pytestmark = pytest.mark.slow
 
 TASK = "tests.test_new_task:ToyEnv"
 

@@ -12,6 +12,7 @@ never reach the store or any output.
 from __future__ import annotations
 
 import io
+import os
 import re
 import shutil
 import tempfile
@@ -102,29 +103,27 @@ def check_writable(location: str, local_workers: bool = True) -> None:
 
 
 def _probe_folder(folder: Path, location: str) -> None:
-    """Make `folder` (and what is missing above it), write a file there, and remove all that
-    was made: the check leaves the disk as it was."""
-    missing = []
-    while not folder.exists() and folder != folder.parent:
-        missing.append(folder)
-        folder = folder.parent
-    made: list[Path] = []
+    """Write and remove a file in `folder` when it exists, else check that its nearest existing
+    parent is a folder this user may create folders in (nothing is made: drivers side by side
+    probe the same folder)."""
+    existing = folder
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
     try:
-        for d in reversed(missing):
-            d.mkdir()
-            made.append(d)
-        probe = (made[-1] if made else folder) / f".sweeper-probe-{uuid.uuid4().hex[:8]}"
-        probe.write_bytes(b"")
-        probe.unlink()
+        if not existing.is_dir():
+            raise NotADirectoryError(20, "not a folder", str(existing))
+        if existing == folder:
+            probe = folder / f".sweeper-probe-{uuid.uuid4().hex[:8]}"
+            probe.write_bytes(b"")
+            probe.unlink()
+        elif not os.access(existing, os.W_OK | os.X_OK):
+            raise PermissionError(13, "cannot create folders in it", str(existing))
     except OSError as exc:
         raise ArtifactError(
             f"artifacts {location!r}: cannot write there ({exc.strerror or exc}: "
             f"{exc.filename or folder}); give a folder this user can create and write, or an "
             "s3:// location"
         ) from None
-    finally:
-        for d in reversed(made):
-            d.rmdir()
 
 
 def join(location: str, *parts: str) -> str:

@@ -5,8 +5,13 @@ import signal
 import subprocess
 import time
 
+import pytest
+
 from tests.conftest import ROOT, SWEEPER, run_cli
 from tests.sweeper.test_sweep_e2e import load
+
+# starts Ray and trains: `make test-fast` leaves it out
+pytestmark = pytest.mark.slow
 
 TINY = ["--steps", "1024", "--seeds", "1"]
 

@@ -5,7 +5,7 @@ test_report.py; storage errors: study/test_store.py.)"""
 import pytest
 
 from sweeper.study.store import load_study, open_storage
-from tests.conftest import ROOT, run_cli
+from tests.conftest import ROOT, invoke_cli, run_cli
 from tests.helpers.made_study import made_study
 
 SPEC = {"study": "made", "task": "pointing", "reward": {"bonus_weight": [0, 8]}, "seeds": 1}
@@ -130,18 +130,24 @@ BAD = {
 }
 
 
+def files_in(folder):
+    """The folder's files, without SQLite's -wal and -shm files (which come and go with the
+    connections to an existing database, in this process)."""
+    return sorted(p.name for p in folder.rglob("*") if not p.name.endswith(("-wal", "-shm")))
+
+
 @pytest.mark.parametrize("case", BAD)
 def test_bad_input_exits_2_names_the_problem_and_writes_nothing(store, case):
     args, expected = BAD[case]
     folder = store["folder"]
-    before = sorted(p.name for p in folder.rglob("*"))
-    proc = run_cli(*(a.format(**store) for a in args), cwd=folder)
+    before = files_in(folder)
+    proc = invoke_cli(*(a.format(**store) for a in args), cwd=folder)
     assert proc.returncode == 2, proc.stdout + proc.stderr
     message = " ".join(proc.stderr.split())
     for text in expected:
         assert text.format(**store) in message, message
     assert "Traceback" not in proc.stderr and proc.stdout == ""
-    assert sorted(p.name for p in folder.rglob("*")) == before  # no file made (v.mp4, a.db...)
+    assert files_in(folder) == before  # no file made (v.mp4, a.db...)
 
 
 @pytest.fixture(scope="module")

@@ -26,6 +26,9 @@ from tests.conftest import (
     write_spec,
 )
 
+# starts Ray and trains: `make test-fast` leaves it out
+pytestmark = pytest.mark.slow
+
 
 @pytest.fixture(scope="module")
 def head(s3_bucket):

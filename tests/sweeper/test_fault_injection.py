@@ -10,9 +10,13 @@ from collections import Counter
 from pathlib import Path
 
 import optuna
+import pytest
 
 from sweeper.study.store import open_storage
 from tests.conftest import PG, ROOT, SWEEPER, write_spec
+
+# starts Ray and trains: `make test-fast` leaves it out
+pytestmark = pytest.mark.slow
 
 STEPS, CHECKPOINT = 6144, 1024
 MAX_KILLS = 6

@@ -1,9 +1,13 @@
 """No command prints, logs or stores the storage password (PostgreSQL here accepts any)."""
 
 import optuna
+import pytest
 
 from sweeper.study.store import open_storage
 from tests.conftest import run_cli, write_spec
+
+# starts Ray and trains: `make test-fast` leaves it out
+pytestmark = pytest.mark.slow
 
 PASSWORD = "pw-must-not-leak-42"
 URL = f"postgresql+psycopg://postgres:{PASSWORD}@127.0.0.1:5432/test"

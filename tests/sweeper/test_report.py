@@ -13,7 +13,7 @@ import pytest
 
 from sweeper.guideline import RULES
 from sweeper.study.store import load_study, open_storage
-from tests.conftest import ROOT, SWEEPER, free_port, run_cli
+from tests.conftest import ROOT, SWEEPER, free_port, invoke_cli, run_cli
 from tests.helpers.made_study import made_study
 
 STUDY = """\
@@ -57,6 +57,7 @@ def report(study):
     return out
 
 
+@pytest.mark.slow
 def test_one_figure_per_metric_with_a_point_and_error_bar_per_config(report):
     manifest = {f["name"]: f for f in json.loads((report / "figures.json").read_text())}
     for metric in ("mean_distance", "time_inside"):
@@ -72,6 +73,7 @@ def test_one_figure_per_metric_with_a_point_and_error_bar_per_config(report):
         assert (report / f["svg"]).read_text().lstrip().startswith("<?xml")
 
 
+@pytest.mark.slow
 def test_page_is_self_contained_and_lists_every_config(report):
     page = (report / "index.html").read_text()
     assert "http://" not in page and "https://" not in page.replace("http://www.w3.org", "")
@@ -79,6 +81,7 @@ def test_page_is_self_contained_and_lists_every_config(report):
     assert "bonus 0.5 · exp 1 · dc 0.1" in page and page.count('class="frame"') == 3 * 3
 
 
+@pytest.mark.slow
 def test_page_opens_in_headless_chromium_with_every_image_loaded(report, tmp_path):
     if not CHROMIUM.exists():
         if os.environ.get("REQUIRE_SYSTEM_DEPS"):
@@ -104,6 +107,7 @@ def test_page_opens_in_headless_chromium_with_every_image_loaded(report, tmp_pat
     assert shot.stat().st_size > 20000
 
 
+@pytest.mark.slow
 def test_video_has_a_frame_per_step_and_shows_movement(study, tmp_path):
     out = tmp_path / "trial0.mp4"
     args = ("--episodes", "2", "--out", out, "--width", "160", "--height", "128")
@@ -116,6 +120,7 @@ def test_video_has_a_frame_per_step_and_shows_movement(study, tmp_path):
     assert np.abs(frames[-1].astype(int) - frames[0].astype(int)).mean() > 0.5  # the arm moved
 
 
+@pytest.mark.slow
 def test_video_refuses_a_missing_trial_and_writes_nothing(study, tmp_path):
     out = tmp_path / "none.mp4"
     proc = run_cli("video", "eff", "99", "--out", out, "--storage", study["storage"])
@@ -124,11 +129,13 @@ def test_video_refuses_a_missing_trial_and_writes_nothing(study, tmp_path):
     assert proc.returncode == 2 and "mp4" in proc.stderr
 
 
+@pytest.mark.slow
 def test_report_of_an_unknown_study_fails_clearly(study, tmp_path):
     proc = run_cli("report", "nope", "--out", tmp_path / "r", "--storage", study["storage"])
     assert proc.returncode == 2 and "nope" in proc.stderr and not (tmp_path / "r").exists()
 
 
+@pytest.mark.slow
 def test_dashboard_serves_the_study_and_its_artifacts_on_loopback(study):
     port = free_port()
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
@@ -177,7 +184,9 @@ def test_page_escapes_user_text_and_keeps_the_trace_and_the_table(tmp_path):
     freezes = {"round": 1, "guideline": "G5", "action": "freezes: raise the distance weight to 2"}
     study, _ = load_study("esc", open_storage(url))
     study.set_user_attr("decisions", [{**freezes, "evidence": {}, "reward": None, "best": None}])
-    run_cli("report", "esc", "--out", tmp_path / "r", "--storage", url, "--no-frames", check=True)
+    invoke_cli(
+        "report", "esc", "--out", tmp_path / "r", "--storage", url, "--no-frames", check=True
+    )
     page = (tmp_path / "r" / "index.html").read_text()
     assert "<script>" not in page and "&lt;script&gt;x&lt;/script&gt;&amp;arm.xml" in page
     assert "rule 6: freezes: the fingertip moves &lt; 0.03 m/s" in page and RULES[5].why in page
@@ -188,6 +197,8 @@ def test_page_escapes_user_text_and_keeps_the_trace_and_the_table(tmp_path):
 def test_a_config_of_one_seed_shows_no_standard_error(tmp_path):
     spec = {"study": "one", "task": "pointing", "reward": {"bonus_weight": [0, 8]}, "seeds": 1}
     url = made_study(tmp_path, spec, lambda r, s: {"metrics": {"success_rate": 0.5}})
-    run_cli("report", "one", "--out", tmp_path / "r", "--storage", url, "--no-frames", check=True)
+    invoke_cli(
+        "report", "one", "--out", tmp_path / "r", "--storage", url, "--no-frames", check=True
+    )
     page = (tmp_path / "r" / "index.html").read_text()
     assert page.count("<td>0.500 ± —</td>") == 2 and "± 0.000" not in page

@@ -12,7 +12,7 @@ import pytest
 from sweeper import results
 from sweeper.errors import SweeperError
 from sweeper.study.store import load_study, open_storage
-from tests.conftest import run_cli
+from tests.conftest import invoke_cli
 from tests.helpers.made_study import made_study
 
 SPEC = {
@@ -117,7 +117,9 @@ def test_by_config_is_mean_and_sem_over_the_completed_seeds(store):
 
 def test_csv_by_config_has_numeric_mean_and_sem_columns(store):
     args = ("results", "made", "--storage", store["url"], "--by-config")
-    rows = list(csv.DictReader(io.StringIO(run_cli(*args, "--format", "csv", check=True).stdout)))
+    rows = list(
+        csv.DictReader(io.StringIO(invoke_cli(*args, "--format", "csv", check=True).stdout))
+    )
     assert len(rows) == 4
     assert {"success_rate_mean", "success_rate_sem", "completion_time_mean"} <= set(rows[0])
     expected = expected_configs()
@@ -127,18 +129,20 @@ def test_csv_by_config_has_numeric_mean_and_sem_columns(store):
         assert float(r["success_rate_mean"]) == pytest.approx(mean)
         assert float(r["success_rate_sem"]) == pytest.approx(sem)
         assert float(r["completion_time_mean"]) == pytest.approx(3.0 - mean)
-    table = run_cli(*args, check=True).stdout  # the table: one "mean ± sem" per cell
+    table = invoke_cli(*args, check=True).stdout  # the table: one "mean ± sem" per cell
     assert "0.700 ± 0.058" in table
-    grouped = json.loads(run_cli(*args, "--format", "json", "--where", "seed < 2").stdout)
+    grouped = json.loads(invoke_cli(*args, "--format", "json", "--where", "seed < 2").stdout)
     assert [c["n_seeds"] for c in grouped["configs"]] == [2, 2, 2, 2]
 
 
 def test_one_seed_has_no_standard_error_in_any_format(store):
     args = ("results", "made", "--storage", store["url"], "--by-config", "--where", "seed < 1")
-    grouped = json.loads(run_cli(*args, "--format", "json", check=True).stdout)
+    grouped = json.loads(invoke_cli(*args, "--format", "json", check=True).stdout)
     assert {c["n_seeds"] for c in grouped["configs"]} == {1}
     assert {c["metrics"]["success_rate"]["sem"] for c in grouped["configs"]} == {None}
-    rows = list(csv.DictReader(io.StringIO(run_cli(*args, "--format", "csv", check=True).stdout)))
+    rows = list(
+        csv.DictReader(io.StringIO(invoke_cli(*args, "--format", "csv", check=True).stdout))
+    )
     assert rows and {r["success_rate_sem"] for r in rows} == {""}
-    table = run_cli(*args, check=True).stdout
+    table = invoke_cli(*args, check=True).stdout
     assert "± —" in table and "± 0.000" not in table

@@ -9,7 +9,7 @@ from sweeper.errors import SpecError
 from sweeper.expand import expand
 from sweeper.search import policy_for
 from sweeper.spec import check_same_spec, load_spec, parse_spec
-from tests.conftest import run_cli, write_spec
+from tests.conftest import invoke_cli, run_cli, write_spec
 
 BAD = {
     "unknown key": ("rewrd: {}\n", "unknown field 'rewrd'", "did you mean 'reward'"),
@@ -63,7 +63,7 @@ def test_bad_input_exits_2_names_the_problem_and_writes_nothing(tmp_path, case):
     path.write_text("study: bad\n" + body)
     db = tmp_path / "store.db"
     for command in (["validate", path], ["submit", path, "--storage", f"sqlite:///{db}"]):
-        proc = run_cli(*command, cwd=tmp_path)
+        proc = invoke_cli(*command, cwd=tmp_path)
         assert proc.returncode == 2, proc.stdout + proc.stderr
         message = " ".join(proc.stderr.split())
         assert "bad.yaml" in message

@@ -9,11 +9,15 @@ import subprocess
 import time
 
 import optuna
+import pytest
 
 from envs.models import ARM_EFFORT
 from sweeper.study.store import open_storage
 from sweeper.tasks import RAY_MAX_RETRIES
 from tests.conftest import ROOT, SWEEPER, run_cli, write_spec
+
+# starts Ray and trains: `make test-fast` leaves it out
+pytestmark = pytest.mark.slow
 
 
 def load(db, study):

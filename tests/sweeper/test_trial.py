@@ -58,6 +58,7 @@ def test_write_atomic_replaces_the_file_and_leaves_no_temporary(tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["attempts.json"]
 
 
+@pytest.mark.slow
 def test_an_unreadable_checkpoint_is_set_aside_and_the_trial_trains_from_the_start(tmp_path):
     spec = load_spec(write_spec(tmp_path, steps=1024))
     (config, *_) = expand(spec)
@@ -70,6 +71,7 @@ def test_an_unreadable_checkpoint_is_set_aside_and_the_trial_trains_from_the_sta
     assert (trial_dir / "checkpoint.zip").stat().st_size > 1000  # a real one now
 
 
+@pytest.mark.slow
 def test_without_log_files_trains_without_leaving_an_sb3_folder(tmp_path, monkeypatch):
     import tempfile
 
@@ -88,6 +90,7 @@ def test_without_log_files_trains_without_leaving_an_sb3_folder(tmp_path, monkey
     venv.close()
 
 
+@pytest.mark.slow
 def test_stop_at_ends_training_at_the_first_evaluation_that_reaches_it(tmp_path):
     spec = load_spec(write_spec(tmp_path, steps=8192, extra=""))
     spec = spec.model_copy(update={"train": spec.train.model_copy(update={"stop_at": 0.0})})

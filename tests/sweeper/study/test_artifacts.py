@@ -31,6 +31,7 @@ def test_validate_refuses_a_bad_artifacts_url_naming_the_field_and_the_fix(tmp_p
     assert "pw-in-url-9" not in proc.stdout + proc.stderr and "Traceback" not in proc.stderr
 
 
+@pytest.mark.slow
 def test_a_trial_stores_its_files_and_a_retry_elsewhere_continues_from_them(tmp_path, s3_bucket):
     url = f"{s3_bucket}/runs"
     path = write_spec(tmp_path, steps=1024, checkpoint=512, artifacts=url)

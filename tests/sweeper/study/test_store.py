@@ -136,6 +136,7 @@ def test_cli_storage_error_exits_2_without_password(tmp_path):
     assert "hunter2" not in proc.stderr + proc.stdout and "port 1" in proc.stderr
 
 
+@pytest.mark.slow
 def test_sweep_on_postgresql(tmp_path, ray_cluster, pg_study):
     path = write_spec(tmp_path, study=pg_study)
     path.write_text(path.read_text().replace("distance_weight: [0, 1]", "distance_weight: [1]"))
@@ -201,6 +202,7 @@ def test_three_drivers_preparing_one_fresh_study_at_once_enqueue_each_trial_once
     assert sorted(t.number for t in trials) == list(range(20))
 
 
+@pytest.mark.slow
 def test_sweep_survives_dropped_database_connections(tmp_path, ray_cluster, pg_study):
     """A thread keeps terminating the sweeper's PostgreSQL connections while the sweep runs."""
     killer = optuna.storages.RDBStorage(PG).engine
