@@ -19,7 +19,7 @@ import ray
 
 from sweeper.expand import trial_for
 from sweeper.search import SearchPolicy, policy_for
-from sweeper.spec import SweepSpec, check_same_spec
+from sweeper.spec import DEFAULT_STORAGE, SweepSpec, check_same_spec
 from sweeper.study import artifacts
 from sweeper.study.lease import DEFAULT_STALE_AFTER_S, Lease
 from sweeper.study.store import (
@@ -317,7 +317,7 @@ def prepare(spec: SweepSpec, url: str, extend: bool = False, local_workers: bool
 
 def resume(
     name: str,
-    storage_url: str = "sqlite:///sweeps.db",
+    storage_url: str = DEFAULT_STORAGE,
     address: str | None = None,
     max_parallel: int | None = None,
     progress: Progress | None = None,

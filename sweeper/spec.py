@@ -24,6 +24,7 @@ from pydantic import (
 )
 
 from envs.errors import EnvConfigError, nearest
+from envs.model_declarations import MODELS
 from envs.tasks.declaration import Option, TaskDeclaration
 from envs.tasks.declarations import BUILTIN, declaration, env_class
 from sweeper.axes import (  # noqa: F401 (re-exported: `from sweeper.spec import Choice`)
@@ -43,7 +44,8 @@ from sweeper.axes import (  # noqa: F401 (re-exported: `from sweeper.spec import
 )
 from sweeper.errors import SpecError
 
-BUILTIN_MODELS = ("arm", "mobl26", "mobl26_reference")
+BUILTIN_MODELS = tuple(MODELS)
+DEFAULT_STORAGE = "sqlite:///sweeps.db"
 SET_BY_TRIAL = ("policy", "env", "seed", "device", "tensorboard_log", "verbose")
 
 
@@ -110,7 +112,7 @@ class SweepSpec(Strict):
     budget: int | None = Field(None, gt=0)
     pruner: Literal["none", "median", "hyperband"] = "none"
     resources: ResourcesSpec = Field(default_factory=ResourcesSpec)
-    storage: str = "sqlite:///sweeps.db"
+    storage: str = DEFAULT_STORAGE
     artifacts: str = "runs/"  # a local folder or an fsspec URL (s3://bucket/prefix, gs://...)
 
     @field_validator("artifacts")

@@ -28,6 +28,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 import envs
 from envs.errors import PhysicsError
 from envs.evaluation import evaluate
+from envs.model_declarations import MODELS
 from envs.rewards import RewardConfig
 from envs.tasks.declarations import env_class
 from envs.tasks.env import HCIEnv
@@ -44,13 +45,6 @@ PPO_DEFAULTS = {
     "learning_rate": 3e-4,
     "policy_kwargs": {"net_arch": [64, 64]},
 }
-# per-model changes to PPO_DEFAULTS (train.hyperparameters override both): 26 muscles start
-# with less exploration noise than SB3's std 1 on excitations in [0, 1] (which co-contracts
-# every muscle at random) and get a wider network
-MODEL_PPO_DEFAULTS: dict[str, dict[str, Any]] = {
-    "mobl26": {"policy_kwargs": {"net_arch": [128, 128], "log_std_init": -1.0}},
-}
-MODEL_PPO_DEFAULTS["mobl26_reference"] = MODEL_PPO_DEFAULTS["mobl26"]
 
 
 def without_log_files(model: Any) -> Any:
@@ -62,8 +56,8 @@ def without_log_files(model: Any) -> Any:
 
 def ppo_defaults(model: Any) -> dict[str, Any]:
     """PPO's default hyperparameters for a model (a built-in name, or anything else)."""
-    key = model if isinstance(model, str) else None
-    return {**PPO_DEFAULTS, **MODEL_PPO_DEFAULTS.get(key, {})}
+    declared = MODELS.get(model) if isinstance(model, str) else None
+    return {**PPO_DEFAULTS, **(declared.ppo if declared else {})}
 
 
 CHECKPOINT = "checkpoint.zip"

@@ -15,28 +15,14 @@ import mujoco
 import numpy as np
 
 from envs.errors import EnvConfigError, unknown_name
+from envs.model_declarations import ARM_EFFORT, MODELS
 from envs.models.arm_model import ArmModel, moving_root
-from envs.rewards import EffortCoefficients
 
 HERE = Path(__file__).parent
 
 
-# the compact arm's effort coefficients from `benchmarks/calibrate_effort.py --model arm`
-# (benchmarks/results/calibrate_effort.json): break weights on pointing under the coefficients
-# before (DC 0.88, JAC 1.12, CTC 0.021, EJK 2.1) moved to the paper's (40, 3.2, 3.2, 14)
-ARM_EFFORT = EffortCoefficients(
-    dc_u=0.001623,
-    jac_u=0.003481,
-    jac_qacc=9.868e-06,
-    ctc_u=0.002116,
-    ctc_dtau=7.375e-05,
-    ejk_energy=0.0649,
-    ejk_jerk=0.0817,
-    ejk_work=0.06725,
-)
-
-
-def _arm() -> ArmModel:
+def build_arm() -> ArmModel:
+    """The bundled compact arm (model "arm")."""
     spec = mujoco.MjSpec.from_file(str(HERE / "arm.xml"))
     shoulder = np.array([0.0, -0.02, 1.4])
     return ArmModel(
@@ -53,17 +39,8 @@ def _arm() -> ArmModel:
     )
 
 
-def _mobl26(fast: bool = True) -> ArmModel:
-    from envs.models.mobl import build_mobl26
-
-    return build_mobl26(fast)
-
-
-BUILTIN: dict[str, Callable[[], ArmModel]] = {
-    "arm": _arm,
-    "mobl26": _mobl26,
-    "mobl26_reference": lambda: _mobl26(fast=False),
-}
+# name -> builder of each built-in model (declared in `envs.model_declarations`)
+BUILTIN: dict[str, Callable[[], ArmModel]] = {name: d.load for name, d in MODELS.items()}
 
 
 def user_model(
@@ -148,4 +125,13 @@ def load_model(model: str | dict | ArmModel) -> ArmModel:
     return BUILTIN[model]()
 
 
-__all__ = ["BUILTIN", "ArmModel", "load_model", "moving_root", "muscle_actuators", "user_model"]
+__all__ = [
+    "ARM_EFFORT",
+    "BUILTIN",
+    "MODELS",
+    "ArmModel",
+    "load_model",
+    "moving_root",
+    "muscle_actuators",
+    "user_model",
+]

@@ -20,23 +20,8 @@ import mujoco
 import numpy as np
 
 from envs.errors import EnvConfigError
+from envs.model_declarations import MOBL26_EFFORT
 from envs.models.arm_model import ArmModel
-from envs.rewards import EffortCoefficients
-
-# MoBL-26's effort coefficients from `benchmarks/calibrate_effort.py --model mobl26`
-# (benchmarks/results/calibrate_effort.json): break weights on pointing under the authors'
-# coefficients (DC 2.5, JAC 0.018, CTC 0.037, EJK 0.16 at 1.6M steps) moved to the paper's
-# (40, 3.2, 3.2, 14); `mobl26_reference` is the same arm and shares them
-MOBL26_EFFORT = EffortCoefficients(
-    dc_u=0.0094,
-    jac_u=0.0001107,
-    jac_qacc=3.729e-07,
-    ctc_u=0.007546,
-    ctc_dtau=0.0002058,
-    ejk_energy=0.01125,
-    ejk_jerk=0.01125,
-    ejk_work=0.01125,
-)
 
 MOBL26_MUSCLES = (
     "DELT1",
@@ -175,6 +160,11 @@ def make_fast(spec: mujoco.MjSpec, options: tuple[str, ...] = FAST_OPTIONS) -> m
     for actuator in spec.actuators:
         actuator.actearly = int("actearly" in options)
     return spec
+
+
+def build_mobl26_reference() -> ArmModel:
+    """MoBL-26 with myo-sim's own simulation settings (model "mobl26_reference")."""
+    return build_mobl26(fast=False)
 
 
 def build_mobl26(fast: bool = True) -> ArmModel:

@@ -8,12 +8,12 @@ from typing import Any, NoReturn
 import typer
 from rich.console import Console
 
+from sweeper.spec import DEFAULT_STORAGE
 from sweeper.study.lease import DEFAULT_STALE_AFTER_S
 from sweeper.study.store import redact
 
 console = Console()
 err = Console(stderr=True)
-DEFAULT_STORAGE = "sqlite:///sweeps.db"
 StorageOpt = typer.Option(
     DEFAULT_STORAGE, "--storage", envvar="SWEEPER_STORAGE", help="Optuna RDB storage URL."
 )

@@ -65,3 +65,16 @@ def test_declarations_and_validation_load_neither_mujoco_nor_ray():
         [sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True
     )
     assert out.stdout.split() == ["False"] * 4
+
+
+def test_models_are_declared_once_and_every_reader_reads_the_declaration():
+    from envs.models import BUILTIN, MODELS, load_model
+    from sweeper.spec import BUILTIN_MODELS
+    from sweeper.trial import PPO_DEFAULTS, ppo_defaults
+
+    assert tuple(BUILTIN) == tuple(MODELS) == BUILTIN_MODELS
+    arm = MODELS["arm"]
+    assert load_model("arm").effort == arm.effort and load_model("arm").name == "arm"
+    for name, declared in MODELS.items():
+        assert ppo_defaults(name) == {**PPO_DEFAULTS, **declared.ppo}
+    assert ppo_defaults({"xml": "lab.xml", "end_effector": "tip"}) == PPO_DEFAULTS
