@@ -35,6 +35,7 @@ from typer.testing import CliRunner
 
 from sweeper import driver
 from sweeper.cli import app
+from sweeper.result import TrialResult
 from sweeper.spec import SweepSpec, parse_spec
 
 os.environ.setdefault("RAY_AUTH_TOKEN", uuid.uuid4().hex)  # never ~/.ray/auth_token
@@ -45,28 +46,28 @@ PARALLEL = 8  # trials in flight: Ray's round trips overlap, as on a cluster
 
 def instant_trial(
     spec: SweepSpec, reward: dict[str, Any], seed: int, directory: Path, reporter: Any
-) -> dict[str, Any]:
-    """A trainer that returns at once: a result shaped like `run_trial`'s, no files."""
+) -> TrialResult:
+    """A trainer that returns at once: a `TrialResult` as `run_trial`'s, no files."""
     steps = spec.train.total_timesteps
     objective = (reward["bonus_weight"] + seed) % 7 / 7  # in [0, 1), as a success rate
-    return {
-        "objective": objective,
-        "metrics": {spec.objective_metric: objective},
-        "diagnostics": {},
-        "applied_weights": reward,
-        "effort_coefficients": {},
-        "steps": steps,
-        "wall_s": 0.0,
-        "cpu_s": 0.0,
-        "node": socket.gethostname(),
-        "artifacts": {
+    return TrialResult(
+        objective=objective,
+        metrics={spec.objective_metric: objective},
+        diagnostics={},
+        applied_weights=reward,
+        effort_coefficients={},
+        curve=[[steps, objective]],
+        steps=steps,
+        resumed_from=None,
+        attempts=[[0, steps]],
+        wall_s=0.0,
+        cpu_s=0.0,
+        node=socket.gethostname(),
+        artifacts={
             "evaluation": str(directory / "evaluation.json"),
             "model": str(directory / "model.zip"),
         },
-        "resumed_from": None,
-        "attempts": [[0, steps]],
-        "curve": [[steps, objective]],
-    }
+    )
 
 
 def spec_for(study: str, n: int, url: str, root: Path) -> SweepSpec:

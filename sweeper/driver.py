@@ -18,6 +18,7 @@ from typing import Any
 import ray
 
 from sweeper.expand import trial_for
+from sweeper.result import TrialResult
 from sweeper.search import SearchPolicy, policy_for
 from sweeper.spec import DEFAULT_STORAGE, SweepSpec, check_same_spec
 from sweeper.study import artifacts
@@ -47,19 +48,6 @@ from sweeper.tasks import (
 )
 
 Progress = Callable[[dict[str, Any]], None]
-RESULT_FIELDS = (
-    "metrics",
-    "diagnostics",
-    "applied_weights",
-    "effort_coefficients",
-    "steps",
-    "wall_s",
-    "cpu_s",
-    "node",
-    "artifacts",
-    "resumed_from",
-    "attempts",
-)
 log = logging.getLogger(__name__)
 
 
@@ -151,7 +139,7 @@ class Driver:
 
     def _tell(self, run: Claimed, result: dict[str, Any]) -> None:
         try:
-            if not _record_result(self.study, self.spec, run, result, self.lease.name):
+            if not record_result(self.study, self.spec, run, result, self.lease.name):
                 log.warning(
                     "trial %d was taken over by another driver (no heartbeat for %g s); its "
                     "result is dropped, the re-enqueued trial continues from its checkpoint",
@@ -253,28 +241,30 @@ class Driver:
         self.in_flight.clear()
 
 
-def _record_result(
-    study: Study, spec: SweepSpec, run: Claimed, result: dict[str, Any], by: str
+def record_result(
+    study: Study, spec: SweepSpec, run: Claimed, outcome: dict[str, Any], by: str
 ) -> bool:
-    """Write a trial's result (and `by`, the driver that ran it) to the study and finish it,
-    in one transaction; False when it was no longer RUNNING (taken over by another driver)."""
-    state = result.get("state")
-    objective = result.get("objective")
+    """Write a worker's outcome ({'state': 'complete', 'result': TrialResult}, or a state
+    'fail'/'pruned' with its 'reason') and `by`, the driver that ran it, to the study and finish
+    the trial, in one transaction; False when it was no longer RUNNING (taken over)."""
+    state = outcome.get("state")
+    result: TrialResult | None = outcome.get("result")
     if state == "complete" and not (
-        isinstance(objective, (int, float)) and math.isfinite(objective)
+        isinstance(result, TrialResult) and math.isfinite(result.objective)
     ):
-        state, result = "fail", {"reason": f"the objective is {objective!r}, not a number"}
-    if state != "complete":
+        objective = getattr(result, "objective", None)
+        state, outcome = "fail", {"reason": f"the objective is {objective!r}, not a number"}
+    if state != "complete" or result is None:
         name = "PRUNED" if state == "pruned" else "FAIL"
-        reason = {"fail_reason": result.get("reason", "unknown error")}
+        reason = {"fail_reason": outcome.get("reason", "unknown error")}
         return finish(study, run.trial_id, name, attrs=reason)
-    art = result["artifacts"]
-    files = [f for f in (art["evaluation"], art["model"]) if artifacts.exists(f)]
+    art = result.artifacts
+    files = [f for f in (art.get("evaluation"), art.get("model")) if f and artifacts.exists(f)]
     if files:  # for optuna-dashboard
         attach_artifacts(study, run, files, spec.artifacts)
-    attrs = {field: result[field] for field in RESULT_FIELDS} | {"driver": by}
-    curve = [(int(step), float(v)) for step, v in result["curve"]]
-    return finish(study, run.trial_id, "COMPLETE", objective, attrs, curve)
+    attrs = result.attrs() | {"driver": by}
+    curve = [(int(step), float(v)) for step, v in result.curve]
+    return finish(study, run.trial_id, "COMPLETE", result.objective, attrs, curve)
 
 
 def submit(

@@ -48,8 +48,8 @@ def run_remote(
         return {"state": "pruned", "reason": str(exc)}
     except TrialFailed as exc:
         return {"state": "fail", "reason": str(exc)}
-    result["node"] = f"{result['node']} ({ray.get_runtime_context().get_node_id()[:8]})"
-    return {"state": "complete", **result}
+    node = f"{result.node} ({ray.get_runtime_context().get_node_id()[:8]})"
+    return {"state": "complete", "result": result.on_node(node)}
 
 
 @ray.remote

@@ -34,6 +34,7 @@ from envs.tasks.declarations import env_class
 from envs.tasks.env import HCIEnv
 from envs.vector import BatchedVecEnv
 from sweeper.errors import SweeperError
+from sweeper.result import TrialResult
 from sweeper.spec import SweepSpec
 from sweeper.study.artifacts import ArtifactError, TrialFolder
 
@@ -273,7 +274,7 @@ class TrialRunner:
             )
             return None
 
-    def run(self) -> dict[str, Any]:
+    def run(self) -> TrialResult:
         """Train (from the stored checkpoint, if any), evaluate, return the result record.
 
         A local folder is also locked: the store's lease is the driver's, so a worker of a
@@ -288,7 +289,7 @@ class TrialRunner:
         finally:
             self.files.close()
 
-    def _run(self) -> dict[str, Any]:
+    def _run(self) -> TrialResult:
         torch.set_num_threads(1)
         write_atomic(self.dir / "worker.pid", str(os.getpid()))
         t0, c0 = time.time(), time.process_time()
@@ -362,7 +363,7 @@ class TrialRunner:
         self._write(EVALUATION, json.dumps(final["episodes"], default=float))
         return final
 
-    def _result(self, model: Any, final: dict[str, Any], t0: float, c0: float) -> dict[str, Any]:
+    def _result(self, model: Any, final: dict[str, Any], t0: float, c0: float) -> TrialResult:
         """The trial's result record (`t0`, `c0`: wall and CPU clocks at its start)."""
         objective = final["metrics"].get(self.spec.objective_metric)
         if objective is None:
@@ -370,26 +371,26 @@ class TrialRunner:
                 f"objective {self.spec.objective_metric!r} is not among the env's episode "
                 f"metrics ({', '.join(final['metrics'])})"
             )
-        return {
-            "objective": float(objective),
-            "metrics": final["metrics"],
-            "diagnostics": final["diagnostics"],
-            "applied_weights": final["applied_weights"],
-            "effort_coefficients": self.eval_env.unwrapped.sim.effort.coefficients.to_dict(),
-            "curve": self.curve,
-            "steps": int(model.num_timesteps),
-            "resumed_from": self.start_steps,
-            "attempts": self.attempts,
-            "wall_s": time.time() - t0,
-            "cpu_s": time.process_time() - c0,
-            "node": socket.gethostname(),
-            "artifacts": {
+        return TrialResult(
+            objective=float(objective),
+            metrics=final["metrics"],
+            diagnostics=final["diagnostics"],
+            applied_weights=final["applied_weights"],
+            effort_coefficients=self.eval_env.unwrapped.sim.effort.coefficients.to_dict(),
+            curve=self.curve,
+            steps=int(model.num_timesteps),
+            resumed_from=self.start_steps,
+            attempts=self.attempts,
+            wall_s=time.time() - t0,
+            cpu_s=time.process_time() - c0,
+            node=socket.gethostname(),
+            artifacts={
                 "dir": str(self.dir) if not self.files.remote else self.files.location,
                 "model": self.files.url(FINAL_MODEL),
                 "tensorboard": self.files.url(TENSORBOARD),
                 "evaluation": self.files.url(EVALUATION),
             },
-        }
+        )
 
 
 def run_trial(
@@ -398,6 +399,6 @@ def run_trial(
     seed: int,
     trial_dir: Path | str,
     report: Reporter | None = None,
-) -> dict[str, Any]:
-    """Train and evaluate one trial; returns its result record."""
+) -> TrialResult:
+    """Train and evaluate one trial; returns its result."""
     return TrialRunner(spec, reward, seed, trial_dir, report).run()

@@ -22,7 +22,7 @@ from typing import Any
 import optuna
 
 from sweeper.study import sql
-from sweeper.study.store import Claimed, enqueue_rows, finish, storage_of, study_id
+from sweeper.study.store import IDENTITY, Claimed, enqueue_rows, finish, storage_of, study_id
 
 DEFAULT_STALE_AFTER_S = 60.0
 DRIVER_PREFIX = "sweeper:driver:"
@@ -36,7 +36,7 @@ def heartbeat_interval(stale_after: float) -> float:
 
 def identity(attrs: dict[str, Any]) -> dict[str, Any]:
     """The user attributes that identify a trial (kept when it is enqueued again)."""
-    return {k: attrs[k] for k in ("config_id", "seed", "round", "reward") if k in attrs}
+    return {k: attrs[k] for k in (*IDENTITY, "round") if k in attrs}
 
 
 def requeue(study: optuna.Study, trial: optuna.trial.FrozenTrial) -> None:

@@ -18,20 +18,12 @@ from optuna.distributions import BaseDistribution, json_to_distribution
 from optuna.trial import FrozenTrial
 from sqlalchemy import bindparam, text
 
+from sweeper.result import RECORDED
 from sweeper.study.storage import RetryingStorage, transient_retry
-from sweeper.study.store import storage_of, study_id
+from sweeper.study.store import IDENTITY, storage_of, study_id
 
-RECORD_ATTRS = (
-    "config_id",
-    "seed",
-    "metrics",
-    "diagnostics",
-    "steps",
-    "wall_s",
-    "node",
-    "fail_reason",
-    "reward",
-)
+# what a record reads of a trial's user attributes: its identity, result fields, failure
+RECORD_ATTRS = (*IDENTITY, *RECORDED, "fail_reason")
 
 
 def trial_record(trial: FrozenTrial) -> dict[str, Any]:

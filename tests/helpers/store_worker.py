@@ -1,14 +1,18 @@
 """One of several processes sharing a study: enqueue a slice of a 400-config grid, wait until
-every slice is in, then complete `--complete` trials through the driver's ask/tell path."""
+every slice is in, then claim and complete trials through the driver's own path (a lease's
+claim, `record_result`) until none is waiting."""
 
 import argparse
 import os
 import time
 
+from sweeper.driver import record_result
 from sweeper.expand import expand
 from sweeper.search import policy_for
 from sweeper.spec import parse_spec
+from sweeper.study.lease import Lease
 from sweeper.study.store import create_study, enqueue, load_study, open_storage
+from tests.helpers.made_study import made_result
 
 N_CONFIGS = 400
 
@@ -47,13 +51,15 @@ def main() -> None:
     enqueue(study, configs)
     while len(study.get_trials(deepcopy=False)) < N_CONFIGS:
         time.sleep(0.2)
-    dists = policy_for(spec).distributions()
-    for _ in range(len(configs)):
-        trial = study.ask(fixed_distributions=dists)
-        if "config_id" not in trial.user_attrs:
-            raise SystemExit(f"trial {trial.number} did not come from the queue")
-        trial.set_user_attr("completed_by", os.getpid())
-        study.tell(trial, value_of(trial.params))
+    lease = Lease(study)
+    while (claimed := lease.claim()) is not None:
+        if "config_id" not in claimed.attrs:
+            raise SystemExit(f"trial {claimed.number} did not come from the queue")
+        result = made_result({"success_rate": value_of(claimed.attrs["reward"])}, "success_rate")
+        sent = {"state": "complete", "result": result}
+        if not record_result(study, spec, claimed, sent, f"{os.getpid()}"):
+            raise SystemExit(f"trial {claimed.number} was finished by another process")
+        lease.release(claimed.trial_id)
 
 
 if __name__ == "__main__":

@@ -86,7 +86,7 @@ def test_four_trial_sweep_and_results_match_the_store(tmp_path):
     rows = list(csv.DictReader(io.StringIO(table.stdout)))  # numbers, not "mean ± sem" text
     assert len(rows) == 4
     assert all(float(r["success_rate_mean"]) >= 0 for r in rows)
-    assert all(float(r["success_rate_sem"]) == 0 for r in rows)  # one seed each
+    assert all(r["success_rate_sem"] == "" for r in rows)  # one seed each: undefined
     filtered = results_json(db, "four", "--where", "bonus_weight > 1")
     assert len(filtered["trials"]) == 2
     # the same spec again: nothing new to run; a changed spec is refused with the difference

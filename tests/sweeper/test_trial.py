@@ -66,7 +66,7 @@ def test_an_unreadable_checkpoint_is_set_aside_and_the_trial_trains_from_the_sta
     trial_dir.mkdir()
     (trial_dir / "checkpoint.zip").write_bytes(b"not a zip: a disk that failed mid-write")
     result = run_trial(spec, config.reward, 0, trial_dir)
-    assert result["steps"] == 1024 and result["resumed_from"] == 0
+    assert result.steps == 1024 and result.resumed_from == 0
     assert (trial_dir / "checkpoint.unreadable.zip").read_bytes().startswith(b"not a zip")
     assert (trial_dir / "checkpoint.zip").stat().st_size > 1000  # a real one now
 
@@ -96,8 +96,8 @@ def test_stop_at_ends_training_at_the_first_evaluation_that_reaches_it(tmp_path)
     spec = spec.model_copy(update={"train": spec.train.model_copy(update={"stop_at": 0.0})})
     (config, *_) = expand(spec)
     result = run_trial(spec, config.reward, 0, tmp_path / "trial")
-    assert result["steps"] == 1024  # any success rate reaches 0: stopped at the first evaluation
-    assert [step for step, _ in result["curve"]] == [1024]
+    assert result.steps == 1024  # any success rate reaches 0: stopped at the first evaluation
+    assert [step for step, _ in result.curve] == [1024]
 
 
 def test_an_unset_stop_at_leaves_the_ids_of_existing_studies_as_they_were(tmp_path):

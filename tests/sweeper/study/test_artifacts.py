@@ -43,12 +43,12 @@ def test_a_trial_stores_its_files_and_a_retry_elsewhere_continues_from_them(tmp_
     stored = {p.rsplit("/", 1)[-1] for p in fs.find(where.removeprefix("s3://"))}
     assert {"checkpoint.zip", "curve.json", "attempts.json", "final_model.zip"} <= stored
     assert "evaluation.json" in stored and any(n.startswith("events.out.tfevents") for n in stored)
-    assert first["artifacts"]["model"] == f"{where}/final_model.zip"
+    assert first.artifacts["model"] == f"{where}/final_model.zip"
     train = spec.train.model_copy(update={"total_timesteps": 2048})
     longer = spec.model_copy(update={"train": train})
     again = run_trial(longer, config.reward, 0, where)  # a fresh local folder: from the store
-    assert again["resumed_from"] == first["steps"] and again["steps"] >= 2048
-    assert again["attempts"][0] == [0, first["steps"]]
+    assert again.resumed_from == first.steps and again.steps >= 2048
+    assert again.attempts[0] == [0, first.steps]
     assert S3_SECRET not in str(again)
 
 

@@ -162,13 +162,13 @@ def test_eight_processes_enqueue_and_complete_400_trials_on_postgresql(pg_study)
     assert [p.returncode for p in procs] == [0] * 8, "\n".join(errors)
     trials = optuna.load_study(study_name=pg_study, storage=open_storage(PG)).trials
     keys = [(t.user_attrs["config_id"], t.user_attrs["seed"]) for t in trials]
-    workers = {t.user_attrs["completed_by"] for t in trials}
+    workers = {t.user_attrs["driver"] for t in trials}
     print(
         f"{len(trials)} trials, {len(set(keys))} distinct, completed by {len(workers)} processes"
     )
     assert len(trials) == N_CONFIGS and len(set(keys)) == N_CONFIGS  # none lost, no duplicate
     assert all(t.state.name == "COMPLETE" for t in trials)
-    assert all(t.value == value_of(t.params) for t in trials)
+    assert all(t.value == value_of(t.user_attrs["reward"]) for t in trials)
     assert len(workers) > 1
 
 
