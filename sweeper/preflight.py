@@ -121,13 +121,23 @@ def _check_model(spec: SweepSpec, where: Located) -> None:
         raise where.error("model", f"model: {exc}") from None
 
 
+def first_reward(spec: SweepSpec) -> RewardConfig:
+    """The reward of the grid's first configuration (a searched space: the defaults), so the
+    env is built as the first trial builds it."""
+    from sweeper.expand import expand
+
+    if spec.search != "grid":
+        return RewardConfig()
+    return RewardConfig.from_dict(expand(spec)[0].reward)
+
+
 def _built_env(spec: SweepSpec, where: Located, evaluation: bool) -> gym.Env:
-    """One env of the task with the spec's options (the reward does not matter here)."""
+    """One env of the task with the spec's options and its first configuration's reward."""
     from sweeper.trial import make_env
 
     field = "evaluation.task_kwargs" if evaluation else "task_kwargs"
     try:
-        return make_env(spec, RewardConfig(), evaluation=evaluation)
+        return make_env(spec, first_reward(spec), evaluation=evaluation)
     except (EnvConfigError, ValueError, TypeError) as exc:
         given = {**spec.task_kwargs, **(spec.evaluation.task_kwargs if evaluation else {})}
         raise where.error(

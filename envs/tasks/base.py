@@ -19,7 +19,7 @@ from __future__ import annotations
 import inspect
 import typing
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, ClassVar
 
 import gymnasium as gym
@@ -101,7 +101,9 @@ class TaskSim(EpisodeRecords, ArmObservation):
             reward = RewardConfig.from_dict(reward)
         self.reward_config = reward
         self.n = n
-        self.arm = load_model(model)
+        given = load_model(model)
+        # the task adds its objects to a copy: a model the caller passed stays as it was
+        self.arm = replace(given, spec=given.spec.copy())
         spec = self.arm.spec
         arm_joints = [j.name for j in spec.joints]
         own_sensors = len(spec.sensors)  # the model's; the task's follow them

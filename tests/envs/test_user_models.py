@@ -58,3 +58,15 @@ def test_two_hand_typing_on_a_user_model_needs_and_uses_its_midline(user_model):
 def test_a_user_model_key_that_does_not_exist_names_the_nearest(user_model):
     with pytest.raises(EnvConfigError, match="did you mean 'midline_y'"):
         envs.make("pointing", model={**user_model, "midline": 0.2})
+
+
+@pytest.mark.parametrize("task", ["pointing", "typing"])
+def test_a_model_object_passed_to_tasks_is_left_as_it_was(task):
+    from envs.models import load_model
+
+    arm = load_model("arm")
+    before = arm.spec.to_xml()
+    first = envs.make(task, model=arm)
+    second = envs.make(task, model=arm)  # a second task on the same object: the same scene
+    assert arm.spec.to_xml() == before
+    assert first.unwrapped.sim.model.ngeom == second.unwrapped.sim.model.ngeom
