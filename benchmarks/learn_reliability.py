@@ -2,11 +2,13 @@
 
     python benchmarks/learn_reliability.py --model mobl26 --task pointing --seeds 8
         [--budget 1500000] [--hyperparameters '{"learning_rate": 1e-4}'] [--json]
+        [--collect] [--state runs/reliability]
 
 Writes a study (exponential distance 1 + bonus 8, or 0.5 for tracking; no effort; 16 envs; the
-model's PPO defaults with `--hyperparameters` over them) and runs it with `sweeper submit` --
-`sweeper resume` when the study exists, so a run stopped by a crash or the end of a session
-continues where it was and never trains a finished seed again. Each trial evaluates every
+model's PPO defaults with `--hyperparameters` over them) in the `--state` folder and runs it
+with `sweeper submit` (two trials at a time); the same command again continues the study where
+a crash or the end of a session left it and never trains a finished seed again. `--collect`
+only writes the results of the seeds finished so far (while the study runs elsewhere). Each trial evaluates every
 100k steps (5 episodes, as the paper) and stops at 90% success (`train.stop_at`).
 
 Per seed: the learning curve, the steps to 90% success (None: not within the budget) and the
@@ -32,7 +34,7 @@ import yaml
 ROOT = Path(__file__).resolve().parent
 RESULTS = ROOT / "results" / "learn_reliability.json"
 RUNS = ROOT / "results" / "learn_reliability_runs.json"
-STATE = ROOT.parent / "runs" / "reliability"
+STATE = ROOT.parent / "runs" / "reliability"  # the study and its trials (--state)
 BONUS = {"tracking": 0.5}  # the paper's; 8 elsewhere
 TARGET = 0.9
 EVAL_EVERY = 100_000
@@ -77,7 +79,7 @@ def write_spec(name: str, model: str, task: str, seeds: int, budget: int, hyper:
             "hyperparameters": hyper,
         },
         "evaluation": {"episodes": 5},
-        "storage": f"sqlite:///{STATE / 'reliability.db'}",
+        "storage": storage_url(),
         "artifacts": str(STATE / "trials"),
     }
     STATE.mkdir(parents=True, exist_ok=True)
@@ -86,12 +88,16 @@ def write_spec(name: str, model: str, task: str, seeds: int, budget: int, hyper:
     return path
 
 
+def storage_url() -> str:
+    return f"sqlite:///{STATE / 'reliability.db'}"
+
+
 def run_study(path: Path, name: str) -> None:
     """`sweeper submit` the study (`--extend` when it exists: more seeds, or a resume)."""
     from sweeper.study.storage import open_storage
     from sweeper.study.store import study_exists
 
-    storage = f"sqlite:///{STATE / 'reliability.db'}"
+    storage = storage_url()
     exists = study_exists(open_storage(storage), name)
     command = [*SWEEPER, "submit", str(path), "--storage", storage, "--max-parallel", "2"]
     subprocess.run(command + (["--extend"] if exists else []), check=True)
@@ -106,8 +112,7 @@ def collect(name: str) -> list[dict[str, Any]]:
     from sweeper.study.storage import open_storage
     from sweeper.study.store import load_study, trials
 
-    storage = f"sqlite:///{STATE / 'reliability.db'}"
-    study, _ = load_study(name, open_storage(storage))
+    study, _ = load_study(name, open_storage(storage_url()))
     runs = []
     for t in trials(study, ("COMPLETE",)):
         curve = sorted(t.intermediate_values.items())
@@ -168,6 +173,7 @@ def merge(path: Path, line: dict) -> None:
 
 
 def main() -> None:
+    global STATE
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--model", default="mobl26")
     parser.add_argument("--task", default="pointing")
@@ -175,12 +181,18 @@ def main() -> None:
     parser.add_argument("--budget", type=int, default=1_500_000)
     parser.add_argument("--hyperparameters", default="{}", help="JSON over the PPO defaults")
     parser.add_argument("--json", action="store_true")
+    parser.add_argument(
+        "--collect", action="store_true", help="write the seeds finished so far; train nothing"
+    )
+    parser.add_argument("--state", type=Path, default=STATE, help="folder of the study")
     args = parser.parse_args()
+    STATE = args.state.resolve()
     overrides = json.loads(args.hyperparameters)
     defaults = defaults_for(args.model, overrides)
     name = study_name(args.model, args.task, args.budget, defaults)
-    path = write_spec(name, args.model, args.task, args.seeds, args.budget, overrides)
-    run_study(path, name)
+    if not args.collect:
+        path = write_spec(name, args.model, args.task, args.seeds, args.budget, overrides)
+        run_study(path, name)
     runs = collect(name)
     line = summary(args.model, args.task, args.budget, defaults, runs)
     merge(RESULTS, line)
