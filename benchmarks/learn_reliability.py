@@ -8,8 +8,9 @@ Writes a study (exponential distance 1 + bonus 8, or 0.5 for tracking; no effort
 model's PPO defaults with `--hyperparameters` over them) in the `--state` folder and runs it
 with `sweeper submit` (two trials at a time); the same command again continues the study where
 a crash or the end of a session left it and never trains a finished seed again. `--collect`
-only writes the results of the seeds finished so far (while the study runs elsewhere). Each trial evaluates every
-100k steps (5 episodes, as the paper) and stops at 90% success (`train.stop_at`).
+only writes the results of the seeds finished so far (while the study runs elsewhere). Each
+trial evaluates every 100k steps (5 episodes, as the paper) and stops at 90% success
+(`train.stop_at`).
 
 Per seed: the learning curve, the steps to 90% success (None: not within the budget) and the
 final diagnostics, in `benchmarks/results/learn_reliability_runs.json`. Per (model, task,
