@@ -1,5 +1,7 @@
 """A user model as researchers have them (tests/helpers/user_model.py) in every task."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -70,3 +72,13 @@ def test_a_model_object_passed_to_tasks_is_left_as_it_was(task):
     second = envs.make(task, model=arm)  # a second task on the same object: the same scene
     assert arm.spec.to_xml() == before
     assert first.unwrapped.sim.model.ngeom == second.unwrapped.sim.model.ngeom
+
+
+def test_mobl26_without_myo_sim_says_how_to_install_it(monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "myo_sim", None)  # `import myo_sim` raises ImportError
+    with pytest.raises(EnvConfigError, match=r"pip install --no-deps 'myo-sim==0\.2\.4'"):
+        envs.make("pointing", model="mobl26")
+    makefile = (Path(__file__).parents[2] / "Makefile").read_text()
+    assert "MYO_SIM_SPEC ?= myo-sim==0.2.4" in makefile  # the version the message names

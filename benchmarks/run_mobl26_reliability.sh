@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# The mobl26 reliability runs of the "learning you can trust" issue, in the order they answer
+# it: today's defaults on pointing and choice reaction, then candidate defaults on the same 8
+# seeds. Each line runs its study two trials at a time and continues where it stopped when the
+# script is started again (finished seeds are never trained again), merging its line into
+# benchmarks/results/learn_reliability.json. Run it from a worktree of a fixed commit:
+#   git worktree add ../wt-rel HEAD && cd ../wt-rel && PYTHONPATH=$PWD nohup \
+#       benchmarks/run_mobl26_reliability.sh > reliability.log 2>&1 &
+set -u
+cd "$(dirname "$0")/.."
+PY=${PYTHON:-.venv/bin/python}
+run() { "$PY" benchmarks/learn_reliability.py --model mobl26 --seeds 8 --task "$@"; }
+run pointing
+run choice_reaction
+# smaller policy updates first (approx_kl 0.03-0.12, clip fraction 0.3-0.6 under today's)
+run pointing --hyperparameters '{"learning_rate": 0.0001}'
+run choice_reaction --hyperparameters '{"learning_rate": 0.0001}'
+run pointing --hyperparameters '{"target_kl": 0.02}'
