@@ -7,7 +7,7 @@
 #   git worktree add ../wt-rel HEAD && cd ../wt-rel && PYTHONPATH=$PWD nohup \
 #       benchmarks/run_mobl26_reliability.sh > reliability.log 2>&1 &
 set -u
-cd "$(dirname "$0")/.."
+cd "$(dirname "$0")/.." || exit 1
 PY=${PYTHON:-.venv/bin/python}
 run() { "$PY" benchmarks/learn_reliability.py --model mobl26 --seeds 8 --task "$@"; }
 run pointing
