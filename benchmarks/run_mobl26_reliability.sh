@@ -4,8 +4,8 @@
 # seeds. Each line runs its study two trials at a time and continues where it stopped when the
 # script is started again (finished seeds are never trained again), merging its line into
 # benchmarks/results/learn_reliability.json. Run it from a worktree of a fixed commit:
-#   git worktree add ../wt-rel HEAD && cd ../wt-rel && PYTHONPATH=$PWD nohup \
-#       benchmarks/run_mobl26_reliability.sh > reliability.log 2>&1 &
+#   git worktree add ../wt-rel HEAD && cd ../wt-rel && PYTHONPATH=$PWD PYTHON=../main/.venv/bin/python \
+#       nohup benchmarks/run_mobl26_reliability.sh > reliability.log 2>&1 &
 set -u
 cd "$(dirname "$0")/.." || exit 1
 PY=${PYTHON:-.venv/bin/python}
