@@ -157,12 +157,13 @@ def _check_hyperparameters(spec: SweepSpec, env: gym.Env, where: Located) -> Non
         key = str(e["loc"][0])
         raise where.error(
             f"train.hyperparameters.{key}",
-            f"train.hyperparameters.{key}: {given.get(key)!r} is out of range "
+            f"train.hyperparameters.{key}: {given.get(key)!r} is not valid "
             f"({e['msg'].lower()}); fix the value or remove it to use the default",
         ) from None
     kwargs = {**(ppo_defaults(spec.model) if train.algorithm == "PPO" else {}), **given}
     try:
-        ALGORITHMS[train.algorithm]("MlpPolicy", spaces_only(env, train.n_envs), **kwargs)
+        venv = spaces_only(env, train.n_envs)
+        ALGORITHMS[train.algorithm]("MlpPolicy", venv, device="cpu", **kwargs)
     except Exception as exc:  # SB3's and torch's own checks: assertions, ValueError, TypeError
         raise where.error(
             "train.hyperparameters",

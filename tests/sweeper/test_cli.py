@@ -45,11 +45,11 @@ BAD_VALUES = {
 BAD = {
     "validate a negative learning rate": (
         ["validate", "{folder}/lr.yaml"],
-        ["lr.yaml:3: train.hyperparameters.learning_rate: -1 is out of range", "fix the value"],
+        ["lr.yaml:3: train.hyperparameters.learning_rate: -1 is not valid", "fix the value"],
     ),
     "submit n_steps 0": (
         ["submit", "{folder}/steps.yaml", "--storage", "sqlite:///{folder}/new.db"],
-        ["steps.yaml:4: train.hyperparameters.n_steps: 0 is out of range", "greater than"],
+        ["steps.yaml:4: train.hyperparameters.n_steps: 0 is not valid", "greater than"],
     ),
     "submit what PPO refuses": (
         ["submit", "{folder}/batch.yaml", "--storage", "sqlite:///{folder}/new.db"],
