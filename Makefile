@@ -33,8 +33,10 @@ system-deps:
 	  apt-get install -y -q --no-install-recommends $$missing \
 	  || { apt-get update -q && apt-get install -y -q --no-install-recommends $$missing; }; fi
 
+# all tests: those that start no Ray and train nothing on both cores, then the rest one by one
 test: venv
-	$(BIN)/python -m pytest -q --durations=15
+	$(BIN)/python -m pytest -q -m "not slow" -n 2
+	$(BIN)/python -m pytest -q -m slow --durations=15
 
 # everything that starts no Ray and trains nothing, on both cores
 test-fast: venv
