@@ -19,6 +19,7 @@ from __future__ import annotations
 import inspect
 import typing
 import warnings
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from typing import Any, ClassVar
 
@@ -257,13 +258,10 @@ class TaskSim(EpisodeRecords, ArmObservation):
         done = self.finished | diverged | (self.t >= self.episode_steps)
         terminated = self.terminal & done
         truncated = done ^ terminated
-        infos = self._infos(weighted, raw)
-        if out.extra:
-            for name, weight, sign, extra_raw in out.extra:
-                for i, info in enumerate(infos):
-                    info["reward_terms"][name] = sign * weight * float(extra_raw[i])
-                    info["reward_raw"][name] = float(extra_raw[i])
-                    info["reward_weights"][name] = weight
+        infos = [
+            self._info(w, r, out.extra, i)
+            for i, (w, r) in enumerate(zip(weighted.tolist(), raw.tolist()))
+        ]
         for i in done.nonzero()[0].tolist():
             self._add_episode_end(i, infos[i], bool(diverged[i]))
         return reward, terminated, truncated, infos
@@ -279,19 +277,14 @@ class TaskSim(EpisodeRecords, ArmObservation):
         bonus = float(out.bonus[0])
         fdist = float(distance_term(out.distance[0], self.reward_config.distance_kind))
         wb, wd, we = self.signed_weight_values
+        info = self._info(
+            (bonus * wb, fdist * wd, effort * we), (bonus, fdist, effort), out.extra, 0
+        )
+        terms = info["reward_terms"]
         b, d, e = TERM_NAMES
-        terms = {b: bonus * wb, d: fdist * wd, e: effort * we}
         reward = terms[b] + terms[d] + terms[e]
-        # every info gets its own dicts: a user may keep infos (gymnasium's checker tests it)
-        info = {"reward_terms": terms, "reward_raw": {b: bonus, d: fdist, e: effort}}
-        info["reward_weights"] = {**self.weights}
-        if out.extra:
-            for name, weight, sign, extra_raw in out.extra:
-                value = float(extra_raw[0])
-                terms[name] = sign * weight * value
-                reward = reward + terms[name]
-                info["reward_raw"][name] = value
-                info["reward_weights"][name] = weight
+        for name, *_ in out.extra:
+            reward = reward + terms[name]
         t = int(self.t[0])  # _track_metrics for one simulation
         self.surface_sum[0] += out.surface_distance[0]
         self.inside_steps[0] += out.inside[0]
@@ -346,17 +339,25 @@ class TaskSim(EpisodeRecords, ArmObservation):
             return self.none_diverged
         return ~(np.abs(self.qvel).max(axis=1) < MAX_QVEL) | reset.any(axis=1)
 
-    def _infos(self, weighted: np.ndarray, raw: np.ndarray) -> list[dict]:
+    def _info(
+        self, weighted: Sequence[float], raw: Sequence[float], extra: Sequence[tuple], i: int
+    ) -> dict:
+        """Simulation i's info: its reward terms weighted (they sum to its reward), raw, and
+        the weights applied, the task's extra terms (`StepOutcome.extra`) included. Both step
+        paths build their infos here; every info gets its own dicts (a user may keep infos,
+        gymnasium's checker tests it)."""
         b, d, e = TERM_NAMES
-        weights = self.weights
-        return [
-            {
-                "reward_terms": {b: w[0], d: w[1], e: w[2]},
-                "reward_raw": {b: r[0], d: r[1], e: r[2]},
-                "reward_weights": {**weights},  # one dict per info, as in step_one
-            }
-            for w, r in zip(weighted.tolist(), raw.tolist())
-        ]
+        info = {
+            "reward_terms": {b: weighted[0], d: weighted[1], e: weighted[2]},
+            "reward_raw": {b: raw[0], d: raw[1], e: raw[2]},
+            "reward_weights": {**self.weights},
+        }
+        for name, weight, sign, extra_raw in extra:
+            value = float(extra_raw[i])
+            info["reward_terms"][name] = sign * weight * value
+            info["reward_raw"][name] = value
+            info["reward_weights"][name] = weight
+        return info
 
     def _add_end_effector_geom(self, spec: mujoco.MjSpec) -> None:
         """A small contact sphere at the end-effector site, so tasks can sense touches by it."""
