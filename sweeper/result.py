@@ -7,7 +7,7 @@ other field a user attribute of the same name (`attrs`); `RECORDED` are the fiel
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 
@@ -32,9 +32,6 @@ class TrialResult:
     def attrs(self) -> dict[str, Any]:
         """The user attributes the store writes (all but the objective and the curve)."""
         return {f.name: getattr(self, f.name) for f in fields(self) if f.name in STORED}
-
-    def on_node(self, node: str) -> TrialResult:
-        return replace(self, node=node)
 
 
 STORED = tuple(f.name for f in fields(TrialResult) if f.name not in ("objective", "curve"))

@@ -7,6 +7,7 @@ import signal
 import socket
 import threading
 from collections.abc import Callable
+from dataclasses import replace
 from typing import Any
 
 import ray
@@ -49,7 +50,7 @@ def run_remote(
     except TrialFailed as exc:
         return {"state": "fail", "reason": str(exc)}
     node = f"{result.node} ({ray.get_runtime_context().get_node_id()[:8]})"
-    return {"state": "complete", "result": result.on_node(node)}
+    return {"state": "complete", "result": replace(result, node=node)}
 
 
 @ray.remote

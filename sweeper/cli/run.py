@@ -19,7 +19,6 @@ from sweeper.search import policy_for
 from sweeper.service import cancel as cancel_job
 from sweeper.spec import load_spec, parse_spec
 from sweeper.study.store import counts, load_study, open_storage
-from sweeper.tasks import check_reachable
 
 
 @contextlib.contextmanager
@@ -105,7 +104,6 @@ def submit(
         spec = load_spec(file)
         policy_for(spec, file)  # before anything is written
         preflight.check_values(spec, file)
-        check_reachable(address)
         if cluster:
             from sweeper.service import submit_job
 
@@ -141,7 +139,6 @@ def resume(
     try:
         _, spec = load_study(study, open_storage(storage))
         preflight.check_values(spec, f"the stored spec of study {study!r}")
-        check_reachable(address)
         with sweep_progress() as show:
             final = driver.resume(
                 study, storage, address, max_parallel, show, stale_after=stale_after
