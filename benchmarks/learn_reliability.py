@@ -155,12 +155,13 @@ def summary(model: str, task: str, budget: int, defaults: dict, runs: list[dict]
 
 
 def key(line: dict) -> tuple:
+    """One line per measurement: the same seeds on another CPU are other samples."""
     defaults = json.dumps(line["defaults"], sort_keys=True)
-    return (line["model"], line["task"], line["budget"], defaults)
+    return (line["model"], line["task"], line["budget"], defaults, line.get("cpu"))
 
 
 def merge(path: Path, line: dict) -> None:
-    """Replace the line of the same (model, task, budget, defaults) or add it, under a lock
+    """Replace the line of the same (model, task, budget, defaults, cpu) or add it, under a lock
     (invocations side by side)."""
     path.parent.mkdir(parents=True, exist_ok=True)
     with open(path.with_suffix(".lock"), "w") as lock:
@@ -197,7 +198,7 @@ def main() -> None:
     runs = collect(name)
     line = summary(args.model, args.task, args.budget, defaults, runs)
     merge(RESULTS, line)
-    merge(RUNS, {**{k: line[k] for k in ("model", "task", "budget", "defaults")}, "runs": runs})
+    merge(RUNS, {**{k: line[k] for k in ("model", "task", "budget", "defaults", "cpu")}, "runs": runs})
     if args.json:
         print(json.dumps(line))
         return
