@@ -198,7 +198,10 @@ def main() -> None:
     runs = collect(name)
     line = summary(args.model, args.task, args.budget, defaults, runs)
     merge(RESULTS, line)
-    merge(RUNS, {**{k: line[k] for k in ("model", "task", "budget", "defaults", "cpu")}, "runs": runs})
+    merge(
+        RUNS,
+        {**{k: line[k] for k in ("model", "task", "budget", "defaults", "cpu")}, "runs": runs},
+    )
     if args.json:
         print(json.dumps(line))
         return

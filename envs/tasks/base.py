@@ -40,7 +40,7 @@ from envs.rewards import (
     distance_term,
 )
 from envs.tasks.declaration import Option, TaskDeclaration, check_options
-from envs.tasks.observation import ArmObservation, as_slice
+from envs.tasks.observation import BatchState, ObservedArm, Proprioception, as_slice
 from envs.tasks.records import EpisodeRecords
 
 CONTROL_HZ = 20.0
@@ -75,7 +75,7 @@ class Marker:
     rgba: tuple[float, float, float, float]
 
 
-class TaskSim(EpisodeRecords, ArmObservation):
+class TaskSim(EpisodeRecords):
     """n simulations of one task. Subclasses set the class attributes (`declaration` first)
     and the four hooks; their keyword-only `__init__` parameters are the task's options."""
 
@@ -122,8 +122,11 @@ class TaskSim(EpisodeRecords, ArmObservation):
         # the task's sensors (`update`'s per-substep sensordata), after the model's own
         first = int(m.sensor_adr[own_sensors]) if m.nsensor > own_sensors else 0
         self.task_sensors = slice(first, None) if first else None  # None: all are the task's
-        dofs = self._find_arm(arm_joints)
-        work = [m.joint(j).dofadr[0] for j in self.arm.work_joints] or dofs
+        observed = ObservedArm.find(
+            m, self.arm.end_effector, arm_joints, self.observed_muscles(), self.arm.shoulder
+        )
+        self.start_pose_qpos = [observed.qpos]  # every arm starts in the model's start pose
+        work = [m.joint(j).dofadr[0] for j in self.arm.work_joints or arm_joints]
         self._bind_batch(n, nthread)
         self.effort = Effort(
             reward.effort_model, n, m.nv, self.dt, np.array(work, dtype=int), self._effort_c()
@@ -139,11 +142,29 @@ class TaskSim(EpisodeRecords, ArmObservation):
         # operands of the per-step numpy calls as arrays of the operands' shape: numpy's cost
         # per call on a few numbers is lowest without Python scalars or broadcasting
         self.no_excitation, self.full_excitation = np.zeros((n, nact)), np.ones((n, nact))
-        self.bind_observed_arm()
-        self.obs_dim = self.obs_buffer.shape[1]
+        self.observe(self.proprioception_of(observed))
+        self.obs_dim = self.proprioception.buffer.shape[1]
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, (self.obs_dim,), np.float32)
         self.action_space = gym.spaces.Box(0.0, 1.0, (nact,), np.float32)
         self._init_bookkeeping()
+
+    def proprioception_of(self, arm: ObservedArm) -> Proprioception:
+        """The observation of `arm` in this batch (a two-hand task makes one per hand)."""
+        state = BatchState(self.qpos, self.qvel, self.qacc, self.act, self.site_xpos)
+        where = f"task {self.name!r} on model {self.arm.name!r}"
+        return Proprioception(arm, state, self.task_obs_parts, where)
+
+    def observe(self, proprioception: Proprioception) -> None:
+        """Observe its arm from now on."""
+        self.proprioception = proprioception
+        self.ee_xpos = proprioception.ee_xpos  # the observed end effector, read by the tasks
+
+    def observation(self) -> np.ndarray:
+        """The observed arm's proprioception followed by the task's observation."""
+        proprioception = self.proprioception
+        proprioception.write()
+        self.task_observation(proprioception.task_parts)
+        return proprioception.buffer.astype(np.float32)
 
     def _bind_batch(self, n: int, nthread: int) -> None:
         """The batch of n simulations and views of its arrays (made once, used every step)."""

@@ -13,6 +13,7 @@ policy through mirrored observations. The keyboard's layout and bodies: `envs.ta
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 import gymnasium as gym
@@ -33,13 +34,23 @@ from envs.tasks.keyboard import (
     key_names,
     key_positions,
 )
-from envs.tasks.observation import as_slice
+from envs.tasks.observation import ObservedArm, Proprioception
 from envs.tasks.records import row_norm
 
 # the target key's offset from the fingertip is observed in units of 10 cm: in metres, the few
 # centimetres that tell the target from its neighbour were small inputs, and the policy learned
 # to aim more slowly (CER 0.145 instead of 0.113 at 2M steps, one seed)
 OFFSET_SCALE = 10.0
+
+
+@dataclass(frozen=True)
+class Hand:
+    """One typing hand: its observation, its muscles' columns of the excitations and the scale
+    of its observed target offset (mirrored for the left hand)."""
+
+    proprioception: Proprioception
+    muscle_cols: slice
+    offset_scale: np.ndarray
 
 
 class TypingSim(TaskSim):
@@ -124,43 +135,35 @@ class TypingSim(TaskSim):
         )
 
     def _hands_setup(self) -> None:
-        """Index sets of each hand, and which hand types each key (the nearer shoulder)."""
+        """Each hand's observation and muscles, and which hand types each key (the nearer
+        shoulder)."""
         m = self.model
         nact = len(self.muscles) // self.hands  # each hand's muscles: the right's come first
-        hand_muscles = [self.muscles[:nact], self.muscles[nact:]]
-        right = {
-            "ee": self.ee,
-            "arm_qpos": self.arm_qpos,
-            "arm_dofs": self.arm_dofs,
-            "muscle_cols": slice(0, nact),
-            "act_cols": as_slice(m.actuator_actadr[hand_muscles[0]].tolist()),
-            "shoulder": self.shoulder,
-            "frame_sign": self.frame_sign,
-            "offset_scale": self.frame_sign * OFFSET_SCALE,
-        }
-        self.hand_info = [right]
-        self.offset_scale = right["offset_scale"]  # the observed hand's (see new_trial)
-        self.muscle_cols = right["muscle_cols"]
+        right = self.proprioception
+        self.hand_list = [Hand(right, slice(0, nact), right.arm.frame_sign * OFFSET_SCALE)]
         right_keys = self._right_hand_keys()
         self.own_keys = np.flatnonzero(right_keys)
         self.key_hand = np.zeros(len(KEYS), dtype=int)
         if self.hands == 2:
-            mirrored = np.array([[1.0, -1.0, 1.0]])  # the left arm is observed mirrored: y flips
-            left = {
-                "ee": m.site(self.left["end_effector"]).id,
-                "arm_qpos": as_slice([m.joint(j).qposadr[0] for j in self.left["joints"]]),
-                "arm_dofs": as_slice([m.joint(j).dofadr[0] for j in self.left["joints"]]),
-                "muscle_cols": slice(nact, 2 * nact),
-                "act_cols": as_slice(m.actuator_actadr[hand_muscles[1]].tolist()),
-                "shoulder": np.reshape(self.left["shoulder"], (1, 3)),
-                "frame_sign": mirrored,
-                "offset_scale": mirrored * OFFSET_SCALE,
-            }
-            self.hand_info.append(left)
-            self.start_pose_qpos.append(left["arm_qpos"])
+            left_arm = ObservedArm.find(
+                m,
+                self.left["end_effector"],
+                self.left["joints"],
+                self.muscles[nact:],
+                self.left["shoulder"],
+                frame_sign=(1.0, -1.0, 1.0),  # the left arm is observed mirrored: y flips
+            )
+            left = Hand(
+                self.proprioception_of(left_arm),
+                slice(nact, 2 * nact),
+                left_arm.frame_sign * OFFSET_SCALE,
+            )
+            self.hand_list.append(left)
+            self.start_pose_qpos.append(left_arm.qpos)
             self.key_hand = np.where(right_keys, 0, 1)
             # one hand's action (and observation): the one-hand policy drives either hand
             self.action_space = gym.spaces.Box(0.0, 1.0, (nact,), np.float32)
+        self.hand = self.hand_list[0]  # the observed and driven hand (see new_trial)
         self.active = np.zeros(self.n, dtype=int)
         self.excitation = np.zeros((self.n, len(self.muscles)))  # both hands' last actions
 
@@ -212,9 +215,8 @@ class TypingSim(TaskSim):
             self.target[i] = self.own_keys[self.rngs[i].integers(len(self.own_keys))]
         self.active[i] = self.key_hand[self.target[i]]
         if self.hands == 2:  # observe and drive the hand that types this key (n = 1)
-            for name, value in self.hand_info[self.active[i]].items():
-                setattr(self, name, value)
-            self.bind_observed_arm()
+            self.hand = self.hand_list[self.active[i]]
+            self.observe(self.hand.proprioception)
 
     def _target_point(self) -> np.ndarray:
         sites = self.key_top[self.target]
@@ -233,7 +235,7 @@ class TypingSim(TaskSim):
         if self.hands == 2:  # the idle hand's resting key is not the active hand's concern
             others *= self._nearer_to_active_hand()
         to_target = self._target_point() - self.ee_xpos
-        np.multiply(to_target, self.offset_scale, out=offset)
+        np.multiply(to_target, self.hand.offset_scale, out=offset)
         target_key[:] = depth[idx, self.target]
         other_keys[:] = others.max(axis=1)
         np.divide(self.trial_t, self.trial_limit, out=time)
@@ -243,13 +245,14 @@ class TypingSim(TaskSim):
             return super()._advance(actions)
         # the one-hand action drives the active hand; the other hand keeps its last excitation,
         # resting where it pressed its last key (relaxed, it would fall onto the keyboard)
-        self.excitation[:, self.muscle_cols] = np.asarray(actions, dtype=float).reshape(self.n, -1)
+        hand_actions = np.asarray(actions, dtype=float).reshape(self.n, -1)
+        self.excitation[:, self.hand.muscle_cols] = hand_actions
         return super()._advance(self.excitation)
 
     def _nearer_to_active_hand(self) -> np.ndarray:
         """(1, keys): keys whose top is nearer to the active fingertip than to the idle one."""
         tops = self.site_xpos[0, self.key_top]
-        idle = self.hand_info[1 - self.active[0]]["ee"]
+        idle = self.hand_list[1 - self.active[0]].proprioception.arm.end_effector
         near_active = row_norm(tops - self.ee_xpos[0])
         near_idle = row_norm(tops - self.site_xpos[0, idle])
         return (near_active <= near_idle)[None, :]

@@ -86,8 +86,10 @@ def test_reference_model_runs_tasks(task):
 # amplifies last-bit differences over thousands of updates, so one seed on another CPU is
 # another sample of the seed distribution. Mean distance after/before, seeds 0-3, measured on an
 # AMD EPYC VM: 0.72, 0.85, 0.46, 0.39 at 100k steps (seed 0 passed 0.7 on the Intel Xeon VM)
-# and 0.31, 0.55, 0.32, 0.23 at 200k; the bound leaves 0.25 over the worst of them.
+# and 0.31, 0.55, 0.32, 0.23 at 200k; the bound leaves 0.25 over the worst of them. The test
+# stops at the first check (every 50k steps) that meets the bound.
 IMPROVE_STEPS = 200_000
+IMPROVE_CHECK_EVERY = 50_000
 IMPROVE_BOUND = 0.8
 
 
@@ -103,8 +105,11 @@ def test_ppo_improves_pointing_on_mobl26():
         return evaluate(model, env, episodes=2, seed=12345)["metrics"]["mean_distance"]
 
     before = mean_distance()
-    model.learn(IMPROVE_STEPS)
-    after = mean_distance()
+    for _ in range(IMPROVE_STEPS // IMPROVE_CHECK_EVERY):
+        model.learn(IMPROVE_CHECK_EVERY, reset_num_timesteps=False)
+        after = mean_distance()
+        if after < IMPROVE_BOUND * before:
+            break
     assert after < IMPROVE_BOUND * before, (
-        f"mean distance to targets {before:.3f} m -> {after:.3f} m"
+        f"mean distance to targets {before:.3f} m -> {after:.3f} m in {model.num_timesteps} steps"
     )

@@ -120,7 +120,7 @@ def test_pointing_dwell_success_gives_bonus_once_and_next_target():
     env = envs.make("pointing", reward=RewardConfig(bonus_weight=8, distance_weight=0))
     env.reset(seed=0)
     sim = env.sim
-    tip = sim.site_xpos[0, sim.ee].copy()
+    tip = sim.site_xpos[0, sim.proprioception.arm.end_effector].copy()
     sim.target[0] = tip  # put the target on the resting fingertip
     sim.radius[0] = 0.15
     bonuses = []
@@ -143,18 +143,14 @@ def test_choice_reaction_press_by_force():
     wrong = (correct + 1) % 4
     s[0, :, wrong, 0] = 1
     s[0, :, wrong, 3] = 30.0  # a firm press on the wrong button
-    out = sim.update(sim.site_xpos[:, sim.ee].copy(), s.reshape(1, sim.frame_skip, -1))
+    out = sim.update(sim.ee_xpos.copy(), s.reshape(1, sim.frame_skip, -1))
     assert out.bonus[0] == 0.0 and sim.counts[0, 0] == 1
     s[:] = 0
     s[0, :, correct, 0] = 1
     s[0, :, correct, 3] = 10.0  # a touch without enough force
-    assert (
-        sim.update(sim.site_xpos[:, sim.ee].copy(), s.reshape(1, sim.frame_skip, -1)).bonus[0] == 0
-    )
+    assert sim.update(sim.ee_xpos.copy(), s.reshape(1, sim.frame_skip, -1)).bonus[0] == 0
     s[0, -1, correct, 3] = 30.0  # force inside the window
-    assert (
-        sim.update(sim.site_xpos[:, sim.ee].copy(), s.reshape(1, sim.frame_skip, -1)).bonus[0] == 1
-    )
+    assert sim.update(sim.ee_xpos.copy(), s.reshape(1, sim.frame_skip, -1)).bonus[0] == 1
 
 
 def test_choice_reaction_contact_sensor_sees_a_real_press():
@@ -171,12 +167,12 @@ def press_correct_button(env) -> bool:
     goal = sim.button_face[sim.colour[0]] + np.array([0.004, 0.0, 0.0])  # just inside the face
     best, best_q = np.inf, None
     for q in np.stack(np.meshgrid(*[np.linspace(-0.5, 2.5, 31)] * 3), -1).reshape(-1, 3):
-        sim.qpos[0, sim.arm_qpos] = q
+        sim.qpos[0, sim.proprioception.arm.qpos] = q
         sim.batch.forward(stage=1)
-        d = np.linalg.norm(sim.site_xpos[0, sim.ee] - goal)
+        d = np.linalg.norm(sim.site_xpos[0, sim.proprioception.arm.end_effector] - goal)
         if d < best:
             best, best_q = d, q
-    sim.qpos[0, sim.arm_qpos] = best_q
+    sim.qpos[0, sim.proprioception.arm.qpos] = best_q
     sim.qvel[0] = 0.0
     sim.batch.forward()
     env.step(np.zeros(env.action_space.shape))
@@ -261,7 +257,9 @@ def test_user_model_with_a_ball_joint_is_refused_clearly(tmp_path):
         "<site name='tip'/></body></body></worldbody>"
         "<actuator><muscle joint='elbow' lengthrange='-1 1'/></actuator></mujoco>"
     )
-    with pytest.raises(EnvConfigError, match="qpos are not one contiguous block.*hinge or slide"):
+    with pytest.raises(
+        EnvConfigError, match=r"angles \(qpos\) are not one contiguous block.*hinge or slide"
+    ):
         envs.make("pointing", model={"xml": str(xml), "end_effector": "tip"})
 
 

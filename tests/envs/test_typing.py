@@ -109,7 +109,7 @@ def test_the_mirrored_hand_moves_as_the_mirror_image_of_the_right_hand(model, re
         obs_one = one.step(a)[0]
         obs_two = two.step(a)[0]
     mid = one.sim.arm.midline_y
-    tip_right = one.sim.site_xpos[0, one.sim.ee]
+    tip_right = one.sim.ee_xpos[0]
     left_tip = two.sim.model.site("left_" + one.sim.arm.end_effector).id
     tip_left = two.sim.site_xpos[0, left_tip]
     np.testing.assert_allclose(tip_left, tip_right * [1, -1, 1] + [0, 2 * mid, 0], atol=1e-5)
@@ -222,7 +222,7 @@ def test_practice_can_shift_the_keyboard_and_observes_where_the_keys_are():
     for seed in (0, 1):
         obs, _ = env.reset(seed=seed)
         top = sim.site_xpos[0, sim.key_top[sim.target[0]]]
-        tip = sim.site_xpos[0, sim.ee]
+        tip = sim.ee_xpos[0]
         np.testing.assert_allclose(obs[-6:-3], (top - tip) * OFFSET_SCALE, rtol=1e-5, atol=1e-5)
         tops.append(sim.site_xpos[0, sim.key_top].copy())
     shift = tops[1] - tops[0]
@@ -258,13 +258,13 @@ def _worst_reach(**kwargs):
     pressed = np.array([0.0, 0.0, radius - sim.activation])  # fingertip sphere centre, pressed
     worst = {}
     for k, key in enumerate(KEYS):
-        hand = sim.hand_info[sim.key_hand[k]]
-        qpos_adr, dof_adr = np.arange(m.nq)[hand["arm_qpos"]], np.arange(m.nv)[hand["arm_dofs"]]
+        hand = sim.hand_list[sim.key_hand[k]].proprioception.arm
+        qpos_adr, dof_adr = np.arange(m.nq)[hand.qpos], np.arange(m.nv)[hand.dofs]
         joints = [j for j in range(m.njnt) if m.jnt_qposadr[j] in qpos_adr]
         top = sim.space_sites[sim.key_hand[k]] if key == " " else sim.key_top[k]
         goal = data.site_xpos[top] + pressed
         limits = m.jnt_range[joints]
-        worst[key] = _reach_error(m, data, qpos_adr, dof_adr, limits, hand["ee"], goal)
+        worst[key] = _reach_error(m, data, qpos_adr, dof_adr, limits, hand.end_effector, goal)
     return worst
 
 

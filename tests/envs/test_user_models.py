@@ -51,8 +51,8 @@ def test_two_hand_typing_on_a_user_model_needs_and_uses_its_midline(user_model):
         envs.make("typing", model=without)
     env = envs.make("typing", model=user_model, hands=2)
     sim = env.sim
-    left_tip = sim.site_xpos[0, sim.hand_info[1]["ee"]]
-    right_tip = sim.site_xpos[0, sim.hand_info[0]["ee"]]
+    left_tip = sim.site_xpos[0, sim.hand_list[1].proprioception.arm.end_effector]
+    right_tip = sim.site_xpos[0, sim.hand_list[0].proprioception.arm.end_effector]
     env.reset(seed=0)
     np.testing.assert_allclose(left_tip[1] - 0.17, 0.17 - right_tip[1], atol=1e-9)
 
