@@ -62,13 +62,21 @@ def check_grid(spec: SweepSpec) -> None:
             )
 
 
+def excluded(spec: SweepSpec, reward: dict[str, Any]) -> bool:
+    """Whether a canonical reward matches every field of one of the spec's `exclude` entries."""
+    return any(all(reward[k] == v for k, v in entry.items()) for entry in spec.exclude)
+
+
 def expand(spec: SweepSpec) -> list[TrialConfig]:
-    """The grid × seeds, with combinations that are the same reward collapsed to one."""
+    """The grid × seeds, with combinations that are the same reward collapsed to one and the
+    spec's `exclude` entries left out."""
     check_grid(spec)
     axes = [axis_values(getattr(spec.reward, f)) for f in REWARD_FIELDS]
     trials: dict[tuple[str, int], TrialConfig] = {}
     for values in itertools.product(*axes):
-        reward = dict(zip(REWARD_FIELDS, values))
+        reward = canonical_reward(dict(zip(REWARD_FIELDS, values)))
+        if excluded(spec, reward):
+            continue
         for seed in spec.seeds:
             trial = trial_for(spec, reward, seed)
             trials.setdefault(trial.key, trial)

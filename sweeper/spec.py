@@ -24,6 +24,7 @@ from pydantic import (
 )
 
 from envs.errors import EnvConfigError, nearest
+from envs.rewards import NAME_FIELDS, REWARD_FIELDS, canonical_name
 from envs.model_declarations import MODELS
 from envs.tasks.declaration import Option, TaskDeclaration
 from envs.tasks.declarations import BUILTIN, declaration, env_class
@@ -103,6 +104,9 @@ class SweepSpec(Strict):
     model: str | dict[str, Any] = "arm"
     task_kwargs: dict[str, Any] = Field(default_factory=dict)
     reward: RewardSpace = Field(default_factory=RewardSpace)
+    # grid configurations left out: one partial reward per entry; a configuration that matches
+    # every field of an entry is not trained ({bonus_weight: 0, distance_weight: 0}: "neither")
+    exclude: list[dict[str, float | str]] = Field(default_factory=list)
     seeds: list[int] | int = Field(default_factory=lambda: [0])
     train: TrainSpec = Field(default_factory=TrainSpec)
     evaluation: EvaluationSpec = Field(default_factory=EvaluationSpec)
@@ -121,6 +125,31 @@ class SweepSpec(Strict):
         from sweeper.study.artifacts import check_location
 
         return check_location(v)
+
+    @field_validator("exclude")
+    @classmethod
+    def _exclude(cls, v: list[dict[str, float | str]]) -> list[dict[str, float | str]]:
+        """Each entry in the canonical form of a reward (floats, names in lower case)."""
+        entries = []
+        for entry in v:
+            if not entry:
+                raise ValueError("exclude: an entry names at least one reward field")
+            for key in entry:
+                if key not in REWARD_FIELDS:
+                    raise ValueError(
+                        f"exclude: {key!r} is not a reward field; valid: "
+                        f"{', '.join(REWARD_FIELDS)}{nearest(key, REWARD_FIELDS)}"
+                    )
+            try:
+                entries.append(
+                    {
+                        k: canonical_name(k, x) if k in NAME_FIELDS else float(x)
+                        for k, x in entry.items()
+                    }
+                )
+            except (EnvConfigError, ValueError) as exc:
+                raise ValueError(f"exclude: {exc}") from None
+        return entries
 
     @field_validator("seeds")
     @classmethod
@@ -186,6 +215,8 @@ class SweepSpec(Strict):
                 for key, value in kwargs.items():
                     _check_option(field, key, value, options)
         _check_hyperparameters(self.train)
+        if self.exclude and self.search != "grid":
+            raise ValueError(f"exclude: leaves out grid points; search {self.search} has none")
         return self
 
     @property

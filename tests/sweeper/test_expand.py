@@ -32,6 +32,22 @@ def test_same_rewards_collapse():
     assert len(trials) == 18
 
 
+def test_exclude_leaves_out_the_configurations_it_matches():
+    # the paper's component tables: bonus {0, 8} x distance {none, 3 kinds}, all but "neither"
+    reward = {"bonus_weight": [0, 8], "distance_kind": ["absolute", "squared", "exponential"]}
+    reward["distance_weight"] = [0, 1]
+    base = {"study": "x", "seeds": [0, 1], "reward": reward}
+    neither = {"bonus_weight": 0, "distance_weight": 0}
+    assert len({t.config_id for t in expand(parse_spec(base))}) == 8
+    trials = expand(parse_spec({**base, "exclude": [neither]}))
+    assert len({t.config_id for t in trials}) == 7 and len(trials) == 14
+    assert not [t for t in trials if t.reward["bonus_weight"] == t.reward["distance_weight"] == 0]
+    # names match in any case, and an entry matches only configurations with all its fields
+    squared = expand(parse_spec({**base, "exclude": [{"distance_kind": "SQUARED"}]}))
+    assert len({t.config_id for t in squared}) == 6
+    assert all(t.reward["distance_kind"] != "squared" for t in squared)
+
+
 def test_config_id_is_stable_and_ignores_seed():
     a = expand(spec(bonus_weight=[8]))
     b = expand(spec(bonus_weight=[8.0]))

@@ -48,6 +48,16 @@ BAD = {
         "bad.yaml:3: train.hyperparameters: 'learnin_rate' is not a parameter of PPO",
         "did you mean 'learning_rate'",
     ),
+    "unknown exclude field": (
+        "exclude:\n  - {bonus_weigt: 0}\n",
+        "exclude: 'bonus_weigt' is not a reward field",
+        "did you mean 'bonus_weight'",
+    ),
+    "exclude outside a grid": (
+        "search: random\nbudget: 2\nexclude:\n  - {bonus_weight: 0}\n",
+        "exclude: leaves out grid points; search random has none",
+        "",
+    ),
     "unknown user model key": (
         "model: {xml: m.xml, end_effector: tip, midline: 0.1}\n",
         "model: unknown key 'midline'",
