@@ -24,8 +24,8 @@ from pydantic import (
 )
 
 from envs.errors import EnvConfigError, nearest
-from envs.rewards import NAME_FIELDS, REWARD_FIELDS, canonical_name
 from envs.model_declarations import MODELS
+from envs.rewards import NAME_FIELDS, REWARD_FIELDS, canonical_name
 from envs.tasks.declaration import Option, TaskDeclaration
 from envs.tasks.declarations import BUILTIN, declaration, env_class
 from sweeper.axes import (  # noqa: F401 (re-exported: `from sweeper.spec import Choice`)
