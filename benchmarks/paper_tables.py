@@ -1,0 +1,130 @@
+"""The paper's reward tables on each model, run as a user runs them and collected in one file.
+
+    python benchmarks/paper_tables.py [--run] [--models arm mobl26] [--tasks T ...]
+        [--storage URL] [--json]
+
+Each table is a ready study, `studies/paper_<model>_<task>.yaml` (2 seeds, one budget and the
+model's PPO defaults for all its configurations). `--run` submits the selected tables one after
+the other with `sweeper submit` (two trials at a time); the same command again continues each
+study where a crash or the end of a session left it (finished trials never run again). Then,
+with or without `--run`, every table whose study exists is collected: per configuration, the
+mean and standard error over its completed seeds of the table's metric (success rate; time
+inside the target for tracking; the CER of two-hand phrase typing) at the study's budget, one
+JSON object per line of `benchmarks/results/paper_tables.json`:
+{"model", "task", "reward": {the five reward fields}, "seeds", "steps", "metric", "mean", "sem"}.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parent
+REPO = ROOT.parent
+STUDIES = REPO / "studies"
+RESULTS = ROOT / "results" / "paper_tables.json"
+STORAGE = f"sqlite:///{REPO / 'runs' / 'paper_tables.db'}"
+MODELS = ("arm", "mobl26")
+TASKS = ("pointing", "choice_reaction", "tracking", "remote_control", "typing")
+METRIC = {"tracking": "time_inside", "typing": "cer"}  # success_rate elsewhere
+
+
+def study_file(model: str, task: str) -> Path:
+    return STUDIES / f"paper_{model}_{task}.yaml"
+
+
+def submit(path: Path, storage: str) -> None:
+    """`sweeper submit` of one table (a rerun continues the stored study)."""
+    command = [sys.executable, "-m", "sweeper.cli", "submit", str(path), "--storage", storage]
+    subprocess.run([*command, "--max-parallel", "2"], check=True, cwd=REPO)
+
+
+def table_lines(path: Path, storage: str) -> list[dict[str, Any]]:
+    """One line per configuration of the table's study with a completed seed ([] when the
+    study does not exist yet)."""
+    from sweeper.results import mean_sem
+    from sweeper.spec import load_spec
+    from sweeper.study.records import records
+    from sweeper.study.storage import open_storage
+    from sweeper.study.store import load_study, study_exists
+
+    spec = load_spec(path)
+    opened = open_storage(storage)
+    if not study_exists(opened, spec.study):
+        return []
+    study, _ = load_study(spec.study, opened)
+    metric = METRIC.get(spec.task, "success_rate")
+    done: dict[str, list[dict[str, Any]]] = {}
+    for r in records(study):
+        if r["state"] == "COMPLETE" and metric in r["metrics"]:
+            done.setdefault(r["config_id"], []).append(r)
+    lines = []
+    for rows in done.values():
+        rows.sort(key=lambda r: r["seed"])
+        stats = mean_sem([r["metrics"][metric] for r in rows])
+        lines.append(
+            {
+                "model": spec.model,
+                "task": spec.task,
+                "reward": rows[0]["params"],
+                "seeds": [r["seed"] for r in rows],
+                "steps": spec.train.total_timesteps,
+                "metric": metric,
+                **stats,
+            }
+        )
+    return lines
+
+
+def key(line: dict[str, Any]) -> tuple[str, str, str]:
+    return (line["model"], line["task"], json.dumps(line["reward"], sort_keys=True))
+
+
+def merge(path: Path, lines: list[dict[str, Any]]) -> None:
+    """Replace the lines of the same (model, task, reward), keep the others (tables collected
+    from another storage)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    old = [json.loads(s) for s in path.read_text().splitlines() if s] if path.exists() else []
+    new = {key(line) for line in lines}
+    kept = [line for line in old if key(line) not in new] + lines
+    kept.sort(key=lambda x: (MODELS.index(x["model"]), TASKS.index(x["task"]), key(x)[2]))
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text("".join(json.dumps(line) + "\n" for line in kept))
+    tmp.replace(path)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--run", action="store_true", help="submit (or continue) each table")
+    parser.add_argument("--models", nargs="+", choices=MODELS, default=list(MODELS))
+    parser.add_argument("--tasks", nargs="+", choices=TASKS, default=list(TASKS))
+    parser.add_argument("--storage", default=STORAGE, help="where the tables' studies are")
+    parser.add_argument("--json", action="store_true", help="print the lines")
+    args = parser.parse_args()
+    tables = [(m, t) for m in args.models for t in args.tasks]
+    if args.run:
+        for model, task in tables:
+            submit(study_file(model, task), args.storage)
+    # every table of the storage: the selection only chooses what runs
+    lines = [
+        line for m in MODELS for t in TASKS for line in table_lines(study_file(m, t), args.storage)
+    ]
+    merge(RESULTS, lines)
+    for line in lines:
+        if args.json:
+            print(json.dumps(line))
+        else:
+            sem = "—" if line["sem"] is None else f"{line['sem']:.3f}"
+            reward = ", ".join(f"{k}={v}" for k, v in line["reward"].items())
+            print(
+                f"{line['model']:7} {line['task']:15} {reward}: {line['metric']} "
+                f"{line['mean']:.3f} ± {sem} (seeds {line['seeds']})"
+            )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,19 @@
+# The paper's tracking table on the compact arm (3 DoF, 9 muscles): exponential distance 1 with
+# bonus {0, 0.5, 8}, no effort. 2 seeds; one budget and the model's PPO defaults for every
+# configuration. Run and collected by benchmarks/paper_tables.py (docs/benchmarks.md, "The paper's
+# tables").
+study: paper_arm_tracking
+task: tracking
+model: arm
+reward:
+  bonus_weight: [0, 0.5, 8]
+  distance_kind: exponential
+  distance_weight: 1
+  effort_model: zero
+  effort_weight: 0
+seeds: 2
+train:
+  total_timesteps: 1000000
+  n_envs: 16
+  eval_every: 100000
+  checkpoint_every: 100000
