@@ -13,6 +13,7 @@ measures both; docs/benchmarks.md lists each option's speed and fidelity).
 
 from __future__ import annotations
 
+import sys
 import warnings
 from xml.etree import ElementTree
 
@@ -65,9 +66,21 @@ def _load_myoarm() -> mujoco.MjSpec:
             "model 'mobl26' needs the myo-sim package: pip install --no-deps 'myo-sim==0.2.4' "
             "(it pins mujoco<4 but runs on mujoco 4; `make venv` installs it so)"
         ) from exc
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        return myo_sim.load_spec("myoarm")
+    # myo-sim attaches its parts without a prefix, which MuJoCo's C side warns of on stderr
+    # (not through Python's warnings): that warning is kept from users, any other passes on
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(_warn_unless_prefix)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return myo_sim.load_spec("myoarm")
+    finally:
+        mujoco.set_mju_user_warning(previous)
+
+
+def _warn_unless_prefix(message: str) -> None:
+    if "empty prefix" not in message:
+        print(f"WARNING: {message}", file=sys.stderr)
 
 
 def reduce_to_mobl26(spec: mujoco.MjSpec) -> mujoco.MjSpec:
