@@ -86,19 +86,25 @@ def test_reference_model_runs_tasks(task):
 # amplifies last-bit differences over thousands of updates, so one seed on another CPU is
 # another sample of the seed distribution. Mean distance after/before, seeds 0-3, measured on an
 # AMD EPYC VM: 0.72, 0.85, 0.46, 0.39 at 100k steps (seed 0 passed 0.7 on the Intel Xeon VM)
-# and 0.31, 0.55, 0.32, 0.23 at 200k; the bound leaves 0.25 over the worst of them. The test
-# stops at the first check (every 50k steps) that meets the bound.
+# and 0.31, 0.55, 0.32, 0.23 at 200k; the bound leaves 0.25 over the worst of them. So the test
+# asks most seeds, not one, to improve: each trains until its first check (every 50k steps)
+# that meets the bound, and the test ends once enough seeds have. (Whether seeds reach 90%
+# success, ~1M steps each, is measured by benchmarks/learn_reliability.py.)
+IMPROVE_SEEDS = (0, 1, 2)
+IMPROVE_NEEDED = 2
 IMPROVE_STEPS = 200_000
 IMPROVE_CHECK_EVERY = 50_000
 IMPROVE_BOUND = 0.8
 
 
-@pytest.mark.slow
-def test_ppo_improves_pointing_on_mobl26():
+def improves_pointing_on_mobl26(seed: int) -> tuple[bool, str]:
+    """Whether PPO with mobl26's defaults brings the fingertip IMPROVE_BOUND closer to the
+    targets within IMPROVE_STEPS, and what it measured."""
     torch.set_num_threads(1)
     reward = RewardConfig(bonus_weight=8, distance_weight=1)
-    venv = BatchedVecEnv("pointing", 16, model="mobl26", reward=reward, seed=0)
-    model = without_log_files(PPO("MlpPolicy", venv, seed=0, verbose=0, **ppo_defaults("mobl26")))
+    venv = BatchedVecEnv("pointing", 16, model="mobl26", reward=reward, seed=seed)
+    algo = PPO("MlpPolicy", venv, seed=seed, verbose=0, **ppo_defaults("mobl26"))
+    model = without_log_files(algo)
 
     def mean_distance():
         env = envs.make("pointing", model="mobl26", reward=reward)
@@ -110,6 +116,16 @@ def test_ppo_improves_pointing_on_mobl26():
         after = mean_distance()
         if after < IMPROVE_BOUND * before:
             break
-    assert after < IMPROVE_BOUND * before, (
-        f"mean distance to targets {before:.3f} m -> {after:.3f} m in {model.num_timesteps} steps"
-    )
+    measured = f"seed {seed}: {before:.3f} m -> {after:.3f} m in {model.num_timesteps} steps"
+    return after < IMPROVE_BOUND * before, measured
+
+
+@pytest.mark.slow
+def test_ppo_improves_pointing_on_mobl26_in_most_seeds():
+    passed, measured = 0, []
+    for seed in IMPROVE_SEEDS:
+        ok, line = improves_pointing_on_mobl26(seed)
+        passed, measured = passed + ok, [*measured, line]
+        if passed >= IMPROVE_NEEDED:
+            break
+    assert passed >= IMPROVE_NEEDED, "mean distance to targets: " + "; ".join(measured)
