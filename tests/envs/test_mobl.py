@@ -1,5 +1,7 @@
 """The fast MoBL-26 (`mobl26`) against myo-sim's settings (`mobl26_reference`)."""
 
+import concurrent.futures
+import multiprocessing
 import warnings
 
 import mujoco
@@ -122,10 +124,16 @@ def improves_pointing_on_mobl26(seed: int) -> tuple[bool, str]:
 
 @pytest.mark.slow
 def test_ppo_improves_pointing_on_mobl26_in_most_seeds():
-    passed, measured = 0, []
-    for seed in IMPROVE_SEEDS:
-        ok, line = improves_pointing_on_mobl26(seed)
-        passed, measured = passed + ok, [*measured, line]
-        if passed >= IMPROVE_NEEDED:
-            break
-    assert passed >= IMPROVE_NEEDED, "mean distance to targets: " + "; ".join(measured)
+    # two seeds at once on the machine's two cores, the third only when one of them fails
+    context = multiprocessing.get_context("spawn")  # a fresh interpreter: no forked torch state
+    with concurrent.futures.ProcessPoolExecutor(2, mp_context=context) as pool:
+        first = list(pool.map(improves_pointing_on_mobl26, IMPROVE_SEEDS[:IMPROVE_NEEDED]))
+        results = first
+        if sum(ok for ok, _ in first) < IMPROVE_NEEDED:
+            results = first + [
+                pool.submit(improves_pointing_on_mobl26, IMPROVE_SEEDS[-1]).result()
+            ]
+    passed = sum(ok for ok, _ in results)
+    assert passed >= IMPROVE_NEEDED, "mean distance to targets: " + "; ".join(
+        m for _, m in results
+    )
