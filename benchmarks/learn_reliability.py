@@ -1,11 +1,13 @@
 """How many seeds learn: N seeds of distance + bonus through the sweeper's own trial path.
 
     python benchmarks/learn_reliability.py --model mobl26 --task pointing --seeds 8
-        [--budget 1500000] [--hyperparameters '{"learning_rate": 1e-4}'] [--json]
+        [--budget 1500000] [--hyperparameters '{"learning_rate": 1e-4}']
+        [--normalize-observations] [--json]
         [--collect] [--state runs/reliability]
 
 Writes a study (exponential distance 1 + bonus 8, or 0.5 for tracking; no effort; 16 envs; the
-model's PPO defaults with `--hyperparameters` over them) in the `--state` folder and runs it
+model's PPO defaults with `--hyperparameters` over them; `--normalize-observations` sets
+`train.normalize_observations`) in the `--state` folder and runs it
 with `sweeper submit` (two trials at a time); the same command again continues the study where
 a crash or the end of a session left it and never trains a finished seed again. `--collect`
 only writes the results of the seeds finished so far (while the study runs elsewhere). Each
@@ -60,7 +62,9 @@ def study_name(model: str, task: str, budget: int, defaults: dict[str, Any]) -> 
     return f"reliability_{model}_{task}_{budget}_{digest}"
 
 
-def write_spec(name: str, model: str, task: str, seeds: int, budget: int, hyper: dict) -> Path:
+def write_spec(
+    name: str, model: str, task: str, seeds: int, budget: int, hyper: dict, options: dict
+) -> Path:
     spec = {
         "study": name,
         "task": task,
@@ -78,6 +82,7 @@ def write_spec(name: str, model: str, task: str, seeds: int, budget: int, hyper:
             "checkpoint_every": EVAL_EVERY,
             "stop_at": TARGET,
             "hyperparameters": hyper,
+            **options,
         },
         "evaluation": {"episodes": 5},
         "storage": storage_url(),
@@ -182,6 +187,9 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=8, help="seeds 0..N-1")
     parser.add_argument("--budget", type=int, default=1_500_000)
     parser.add_argument("--hyperparameters", default="{}", help="JSON over the PPO defaults")
+    parser.add_argument(
+        "--normalize-observations", action="store_true", help="train.normalize_observations"
+    )
     parser.add_argument("--json", action="store_true")
     parser.add_argument(
         "--collect", action="store_true", help="write the seeds finished so far; train nothing"
@@ -190,10 +198,11 @@ def main() -> None:
     args = parser.parse_args()
     STATE = args.state.resolve()
     overrides = json.loads(args.hyperparameters)
-    defaults = defaults_for(args.model, overrides)
+    options = {"normalize_observations": True} if args.normalize_observations else {}
+    defaults = {**defaults_for(args.model, overrides), **options}
     name = study_name(args.model, args.task, args.budget, defaults)
     if not args.collect:
-        path = write_spec(name, args.model, args.task, args.seeds, args.budget, overrides)
+        path = write_spec(name, args.model, args.task, args.seeds, args.budget, overrides, options)
         run_study(path, name)
     runs = collect(name)
     line = summary(args.model, args.task, args.budget, defaults, runs)

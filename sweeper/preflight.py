@@ -146,7 +146,7 @@ def _built_env(spec: SweepSpec, where: Located, evaluation: bool) -> gym.Env:
 
 
 def _check_hyperparameters(spec: SweepSpec, env: gym.Env, where: Located) -> None:
-    from sweeper.trial import ALGORITHMS, ppo_defaults
+    from sweeper.trial import ALGORITHMS, algorithm_kwargs
 
     train = spec.train
     given = train.hyperparameters
@@ -160,10 +160,9 @@ def _check_hyperparameters(spec: SweepSpec, env: gym.Env, where: Located) -> Non
             f"train.hyperparameters.{key}: {given.get(key)!r} is not valid "
             f"({e['msg'].lower()}); fix the value or remove it to use the default",
         ) from None
-    kwargs = {**(ppo_defaults(spec.model) if train.algorithm == "PPO" else {}), **given}
     try:
         venv = spaces_only(env, train.n_envs)
-        ALGORITHMS[train.algorithm]("MlpPolicy", venv, device="cpu", **kwargs)
+        ALGORITHMS[train.algorithm]("MlpPolicy", venv, device="cpu", **algorithm_kwargs(spec))
     except Exception as exc:  # SB3's and torch's own checks: assertions, ValueError, TypeError
         raise where.error(
             "train.hyperparameters",

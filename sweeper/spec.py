@@ -59,7 +59,18 @@ class TrainSpec(Strict):
     checkpoint_every: int = Field(100_000, gt=0)
     # end training early once an evaluation's objective reaches this value (steps to a target)
     stop_at: float | None = None
+    # standardise observations by running statistics kept in the policy (PPO only; unset: off)
+    normalize_observations: bool | None = None
     device: str = "cpu"
+
+    @model_validator(mode="after")
+    def _normalization(self) -> TrainSpec:
+        if self.normalize_observations and self.algorithm != "PPO":
+            raise ValueError(
+                f"normalize_observations is for PPO only (algorithm {self.algorithm}); "
+                "remove it or use algorithm: PPO"
+            )
+        return self
 
 
 class EvaluationSpec(Strict):

@@ -21,7 +21,7 @@ from typing import Any
 import gymnasium as gym
 import torch
 from stable_baselines3 import PPO, SAC
-from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 
@@ -34,6 +34,7 @@ from envs.tasks.declarations import env_class
 from envs.tasks.env import HCIEnv
 from envs.vector import BatchedVecEnv
 from sweeper.errors import SweeperError
+from sweeper.normalization import NormalizerUpdate, ObservationNormalizer, normalizers
 from sweeper.result import TrialResult
 from sweeper.spec import SweepSpec
 from sweeper.study.artifacts import ArtifactError, TrialFolder
@@ -59,6 +60,21 @@ def ppo_defaults(model: Any) -> dict[str, Any]:
     """PPO's default hyperparameters for a model (a built-in name, or anything else)."""
     declared = MODELS.get(model) if isinstance(model, str) else None
     return {**PPO_DEFAULTS, **(declared.ppo if declared else {})}
+
+
+def algorithm_kwargs(spec: SweepSpec) -> dict[str, Any]:
+    """The algorithm's keyword arguments for a spec: PPO's defaults for the model, the spec's
+    hyperparameters over them, and the observation normaliser as the policy's features
+    extractor with `train.normalize_observations`."""
+    kwargs = ppo_defaults(spec.model) if spec.train.algorithm == "PPO" else {}
+    kwargs = {**kwargs, **spec.train.hyperparameters}
+    if spec.train.normalize_observations:
+        policy = {
+            **kwargs.get("policy_kwargs", {}),
+            "features_extractor_class": ObservationNormalizer,
+        }
+        kwargs["policy_kwargs"] = policy
+    return kwargs
 
 
 CHECKPOINT = "checkpoint.zip"
@@ -313,8 +329,7 @@ class TrialRunner:
             if (self.dir / CURVE).exists():
                 self.curve = json.loads((self.dir / CURVE).read_text())
             return model
-        kwargs = ppo_defaults(spec.model) if spec.train.algorithm == "PPO" else {}
-        kwargs.update(spec.train.hyperparameters)
+        kwargs = algorithm_kwargs(spec)
         return algorithm(
             "MlpPolicy",
             venv,
@@ -338,9 +353,12 @@ class TrialRunner:
         remaining = self.spec.train.total_timesteps - self.start_steps
         try:
             if remaining > 0 and not self.reached_stop_at():
+                callback: BaseCallback = TrialCallback(self)
+                if normalizers(model.policy):
+                    callback = CallbackList([callback, NormalizerUpdate()])
                 model.learn(
                     remaining,
-                    callback=TrialCallback(self),
+                    callback=callback,
                     reset_num_timesteps=False,
                     tb_log_name="train",
                 )

@@ -58,6 +58,11 @@ BAD = {
         "exclude: leaves out grid points; search random has none",
         "",
     ),
+    "normalisation without PPO": (
+        "train:\n  algorithm: SAC\n  normalize_observations: true\n",
+        "train: normalize_observations is for PPO only (algorithm SAC)",
+        "use algorithm: PPO",
+    ),
     "unknown user model key": (
         "model: {xml: m.xml, end_effector: tip, midline: 0.1}\n",
         "model: unknown key 'midline'",

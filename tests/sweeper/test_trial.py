@@ -100,7 +100,7 @@ def test_stop_at_ends_training_at_the_first_evaluation_that_reaches_it(tmp_path)
     assert [step for step, _ in result.curve] == [1024]
 
 
-def test_an_unset_stop_at_leaves_the_ids_of_existing_studies_as_they_were(tmp_path):
+def test_unset_new_train_options_leave_the_ids_of_existing_studies_as_they_were(tmp_path):
     import hashlib
     import json
 
@@ -108,15 +108,18 @@ def test_an_unset_stop_at_leaves_the_ids_of_existing_studies_as_they_were(tmp_pa
 
     spec = load_spec(write_spec(tmp_path))
     reward = canonical_reward(expand(spec)[0].reward)
-    before = {  # the id as studies written before `stop_at` existed have it
+    before = {  # the id as studies written before these options existed have it
         "task": spec.task,
         "model": spec.model,
         "task_kwargs": spec.task_kwargs,
         "reward": reward,
-        "train": spec.train.model_dump(exclude={"stop_at"}),
+        "train": spec.train.model_dump(exclude={"stop_at", "normalize_observations"}),
         "evaluation": spec.evaluation.model_dump(),
     }
     digest = hashlib.sha256(json.dumps(before, sort_keys=True, default=str).encode())
     assert config_id(spec, reward) == digest.hexdigest()[:12]
-    stopping = spec.model_copy(update={"train": spec.train.model_copy(update={"stop_at": 0.9})})
-    assert config_id(stopping, reward) != config_id(spec, reward)
+    for option, value in (("stop_at", 0.9), ("normalize_observations", True)):
+        train = spec.train.model_copy(update={option: value})
+        assert config_id(spec.model_copy(update={"train": train}), reward) != config_id(
+            spec, reward
+        )

@@ -1,0 +1,74 @@
+"""Observation normalisation kept inside the policy (`train.normalize_observations`).
+
+`ObservationNormalizer`, the policy's features extractor, standardises each observation by the
+running mean and variance of the observations the policy was trained on. They are buffers of
+the policy, so they are saved and loaded with it (checkpoints, the final model, evaluations,
+videos) and no wrapper has to travel with a model. `NormalizerUpdate`, a training callback,
+changes them only between rollouts: it keeps a rollout's observations when the rollout ends and
+folds them in when the next one starts, so that PPO's update of a rollout uses the
+normalisation its actions were sampled under.
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import torch
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+
+CLIP = 10.0  # standardised values beyond +-CLIP are clipped
+EPS = 1e-8
+
+
+class ObservationNormalizer(BaseFeaturesExtractor):
+    """(observation - mean) / std per dimension, clipped to +-CLIP; the identity until the
+    first update."""
+
+    def __init__(self, observation_space: gym.spaces.Box) -> None:
+        super().__init__(observation_space, features_dim=int(np.prod(observation_space.shape)))
+        self.register_buffer("mean", torch.zeros(self.features_dim))
+        self.register_buffer("var", torch.ones(self.features_dim))
+        self.register_buffer("count", torch.zeros((), dtype=torch.float64))
+
+    def forward(self, observations: torch.Tensor) -> torch.Tensor:
+        standardised = (observations.flatten(1) - self.mean) / torch.sqrt(self.var + EPS)
+        return torch.clamp(standardised, -CLIP, CLIP)
+
+    @torch.no_grad()
+    def update(self, observations: np.ndarray) -> None:
+        """Fold a batch of observations (any leading shape) into the running statistics."""
+        batch = torch.as_tensor(observations, dtype=torch.float64).reshape(-1, self.features_dim)
+        n = batch.shape[0]
+        old_mean, old_var, count = self.mean.double(), self.var.double(), self.count
+        total = count + n
+        delta = batch.mean(0) - old_mean
+        squares = old_var * count + batch.var(0, unbiased=False) * n
+        squares += delta**2 * count * n / total
+        self.mean.copy_(old_mean + delta * n / total)
+        self.var.copy_(squares / total)
+        self.count.copy_(total)
+
+
+def normalizers(policy: torch.nn.Module) -> list[ObservationNormalizer]:
+    """The policy's normalisers (one when actor and critic share their features extractor)."""
+    return [m for m in policy.modules() if isinstance(m, ObservationNormalizer)]
+
+
+class NormalizerUpdate(BaseCallback):
+    """Updates the policy's normalisers from each rollout, before the next one is collected."""
+
+    def _on_training_start(self) -> None:
+        self.pending: np.ndarray | None = None
+
+    def _on_rollout_start(self) -> None:
+        if self.pending is not None:
+            for normalizer in normalizers(self.model.policy):
+                normalizer.update(self.pending)
+            self.pending = None
+
+    def _on_rollout_end(self) -> None:
+        self.pending = self.model.rollout_buffer.observations.copy()
+
+    def _on_step(self) -> bool:
+        return True

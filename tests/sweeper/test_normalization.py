@@ -1,0 +1,46 @@
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+from stable_baselines3 import PPO
+
+from sweeper.expand import expand
+from sweeper.normalization import CLIP, ObservationNormalizer, normalizers
+from sweeper.spec import load_spec
+from sweeper.trial import run_trial
+from tests.conftest import write_spec
+
+
+def test_running_statistics_are_those_of_all_observations_seen():
+    normalizer = ObservationNormalizer(gym.spaces.Box(-np.inf, np.inf, (3,), np.float32))
+    x = torch.tensor([[1.0, -2.0, 3.0]])
+    assert torch.equal(normalizer(x), x)  # the identity before any update
+    rng = np.random.default_rng(0)
+    batches = [rng.normal([1, -5, 100], [0.1, 2, 30], (n, 3)) for n in (7, 300, 50)]
+    for batch in batches:
+        normalizer.update(batch.reshape(-1, 1, 3))  # any leading shape (steps, envs, dim)
+    seen = np.concatenate(batches)
+    np.testing.assert_allclose(normalizer.mean.numpy(), seen.mean(0), rtol=1e-5)
+    np.testing.assert_allclose(normalizer.var.numpy(), seen.var(0), rtol=1e-4)
+    assert normalizer.count.item() == len(seen)
+    standardised = normalizer(torch.as_tensor(seen, dtype=torch.float32)).numpy()
+    np.testing.assert_allclose(standardised.mean(0), 0, atol=1e-4)
+    np.testing.assert_allclose(standardised.std(0), 1, atol=1e-3)
+    far = torch.tensor([[1e6, 0.0, 0.0]])
+    assert normalizer(far)[0, 0].item() == CLIP
+
+
+@pytest.mark.slow
+def test_a_trial_learns_the_statistics_and_its_saved_policy_keeps_them(tmp_path):
+    spec = load_spec(write_spec(tmp_path, steps=2048, extra=""))
+    train = spec.train.model_copy(update={"normalize_observations": True})
+    spec = spec.model_copy(update={"train": train})
+    (config, *_) = expand(spec)
+    result = run_trial(spec, config.reward, 0, tmp_path / "trial")
+    assert result.steps == 2048 and 0.0 <= result.metrics["success_rate"] <= 1.0
+    policy = PPO.load(tmp_path / "trial" / "final_model.zip", device="cpu").policy
+    (normalizer,) = normalizers(policy)  # one, shared by actor and critic
+    # rollouts of 4 envs x 128 steps, each folded in before the next is collected: all but the
+    # last one
+    assert normalizer.count.item() == 2048 - 4 * 128
+    assert normalizer.mean.abs().sum() > 0 and not torch.allclose(normalizer.var, torch.ones(1))
