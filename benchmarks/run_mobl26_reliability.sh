@@ -9,13 +9,12 @@
 set -u
 cd "$(dirname "$0")/.." || exit 1
 PY=${PYTHON:-.venv/bin/python}
-run() { "$PY" benchmarks/learn_reliability.py --model mobl26 --seeds 8 --task "$@"; }
-# today's defaults (pointing measured on the AMD EPYC VM: 5 of 8; approx_kl 0.03-0.12 and a clip
-# fraction of 0.3-0.6 in every run), then the candidates that make each policy update smaller,
-# the adaptive one (target_kl stops an update's epochs once it has moved the policy far) first
-run pointing --hyperparameters '{"target_kl": 0.02}'
-run choice_reaction --hyperparameters '{"target_kl": 0.02}'
+STATE=${STATE:-runs/reliability}  # the studies' folder: keep one across worktrees to continue them
+run() { "$PY" benchmarks/learn_reliability.py --model mobl26 --seeds 8 --state "$STATE" --task "$@"; }
+# measured: today's defaults on pointing (AMD EPYC VM: 5 of 8); target_kl 0.02 on pointing
+# (Intel Xeon VM: stopped after 2 seeds, slower learning, 1 of 2 within 1.5M)
+run pointing --normalize-observations
 run choice_reaction
+run choice_reaction --normalize-observations
 run pointing
 run pointing --hyperparameters '{"learning_rate": 0.0001}'
-run choice_reaction --hyperparameters '{"learning_rate": 0.0001}'
