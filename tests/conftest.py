@@ -154,7 +154,7 @@ def stop_ray_node(node: subprocess.Popen, sig: int = signal.SIGTERM) -> None:
     """Stop a node started by `start_ray_node` and everything in its process group."""
     try:
         os.killpg(node.pid, sig)
-        node.wait(timeout=20)
+        node.wait(timeout=5)  # `ray start --block` may take 20 s and more to stop its node
     except subprocess.TimeoutExpired:
         pass
     except ProcessLookupError:
