@@ -1,31 +1,39 @@
-"""The paper's case studies on the compact arm: keyboard typing and remote control.
+"""The paper's case studies on a model: keyboard typing and remote control.
 
-    python benchmarks/learn_case_studies.py [--json] [--tasks typing,remote_control]
-        [--rewards distance+bonus,distance,bonus,...] [--seed 0]
+    python benchmarks/learn_case_studies.py [--model arm|mobl26] [--json]
+        [--tasks typing,remote_control] [--rewards distance+bonus,distance,bonus,...]
+        [--seeds N | --seed K ...] [--budget STEPS] [--remote-budget STEPS]
 
-Typing: PPO (16 batched envs, the sweeper's defaults) trains the right hand on its half of the
-keyboard with the paper's reward (exponential distance w=1 + bonus w=30), practising 5 keys in
-a row per episode (going on after a mistake or time-out, resting up to 1 s between keys) on a
-keyboard shifted by up to 3 cm; every `--eval-every` steps both hands (the left one mirrored,
-driven by the same policy) type the 50 fixed evaluation phrases key by key, and the character
-error rate is measured. Evaluations fall on whole PPO rollouts and training never runs past
-`--budget` (2M: every 249,856 steps, the last at 1,998,848).
-`steps` / `wall_s`: the first evaluation with CER <= 10% (training wall time without the
-evaluations), or the budget; `cer`: that evaluation's CER. With --json one line
-{"typing": {"cer", "steps", "wall_s", ...}, "remote_control": {"success_rate", "steps",
-"wall_s", ...}} (distance + bonus under the task's name, other rewards as "TASK_REWARD").
+Typing: PPO (16 batched envs, the model's defaults from `sweeper.trial.ppo_defaults`) trains
+the right hand on its half of the keyboard with the paper's reward (exponential distance w=1 +
+bonus w=30), practising 5 keys in a row per episode (going on after a mistake or time-out,
+resting up to 1 s between keys) on a keyboard shifted by up to 3 cm; every `--eval-every` steps
+both hands (the left one mirrored, driven by the same policy) type the 50 fixed evaluation
+phrases key by key, and the character error rate is measured. Evaluations fall on whole PPO
+rollouts and training never runs past `--budget` (`arm` 2M: every 249,856 steps, the last at
+1,998,848; `mobl26` 3M). `steps` / `wall_s`: the first evaluation with CER <= 10% (training
+wall time without the evaluations), or the budget; `cer`: that evaluation's CER.
 
 Remote control: the same PPO with distance (car-target and fingertip-joystick, w=1 each) +
 bonus w=1 per step inside; every `--eval-every` steps 10 evaluation episodes (fixed seeds);
-`steps` / `wall_s`: the first evaluation with 100% success, or the budget.
+`steps` / `wall_s`: the first evaluation with 100% success, or the budget (5M).
+
+Each finished (task and reward, seed) is merged into
+`benchmarks/results/learn_case_studies[_MODEL].json`, one entry per task and reward
+(distance + bonus under the task's name, other rewards as "TASK_REWARD") with its runs, one
+per seed; seeds run in parallel, one per core. A run in progress saves its model and curve
+after every evaluation under `runs/bench/` and continues from there when started again.
 """
 
 from __future__ import annotations
 
 import argparse
+import fcntl
 import json
 import os
 import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
@@ -65,39 +73,86 @@ STOP_AT_MISTAKE = False
 # mistyped at 2M steps)
 REST_BETWEEN_KEYS = 1.0
 N_ENVS = 16
+ROOT = Path(__file__).resolve().parent
+STATE = ROOT.parent / "runs" / "bench"
+BUDGET = {"typing": {"arm": 2_000_000, "mobl26": 3_000_000}, "remote_control": 5_000_000}
 
 
-def training_chunks(budget: int, eval_every: int) -> list[int]:
+def results_path(model: str) -> Path:
+    suffix = "" if model == "arm" else f"_{model}"
+    return ROOT / "results" / f"learn_case_studies{suffix}.json"
+
+
+def training_chunks(budget: int, eval_every: int, arm: str = "arm") -> list[int]:
     """Steps to train before each evaluation: whole PPO rollouts (16 envs x n_steps), about
     `eval_every` each, the last ending at the last whole rollout within the budget (250,000
     and 2M: evaluations every 249,856 steps, the 8th at 1,998,848)."""
-    from sweeper.trial import PPO_DEFAULTS
+    from sweeper.trial import ppo_defaults
 
-    rollout = N_ENVS * PPO_DEFAULTS["n_steps"]
+    rollout = N_ENVS * ppo_defaults(arm)["n_steps"]
     every, total = max(1, eval_every // rollout), budget // rollout
     if total < 1:
         raise SystemExit(f"--budget {budget}: at least one rollout of {rollout} steps")
     return [min(every, total - k) * rollout for k in range(0, total, every)]
 
 
-def typing_cer(model, phrases: list[str], hands: int = 2) -> tuple[float, list[str]]:
+def typing_cer(
+    model, phrases: list[str], hands: int = 2, arm: str = "arm"
+) -> tuple[float, list[str]]:
     """CER of typing `phrases` key by key (total edits / total length), and what was typed."""
     from envs.phrases import levenshtein
     from envs.tasks.typing import type_phrases
 
-    typed = type_phrases(lambda obs: model.predict(obs, deterministic=True)[0], phrases, hands)
+    def policy(obs):
+        return model.predict(obs, deterministic=True)[0]
+
+    typed = type_phrases(policy, phrases, hands, model=arm)
     edits = sum(levenshtein(t, p) for t, p in zip(typed, phrases))
     return edits / sum(len(p) for p in phrases), typed
 
 
-def learn_typing(reward: dict, budget: int, eval_every: int, seed: int = 0) -> dict:
-    import torch
+def resumable_training(state: Path, venv, arm: str, seed: int, chunks: list[int], evaluate, done):
+    """Train chunk by chunk with `evaluate(model) -> curve point` after each, until `done(point)`
+    or the last chunk; the model and its progress (curve, training seconds) are saved under
+    `state` after every evaluation, and a rerun continues from them."""
     from stable_baselines3 import PPO
+
+    from sweeper.trial import ppo_defaults, without_log_files
+
+    if (state / "model.zip").exists():
+        model = without_log_files(PPO.load(state / "model.zip", env=venv, device="cpu"))
+        progress = json.loads((state / "progress.json").read_text())
+        print(f"  {state.name}: continuing at {model.num_timesteps}", flush=True)
+    else:
+        model = PPO("MlpPolicy", venv, seed=seed, verbose=0, **ppo_defaults(arm))
+        model = without_log_files(model)
+        progress = {"train_s": 0.0, "curve": []}
+    end = 0
+    for chunk in chunks:
+        end += chunk
+        if progress["curve"] and done(progress["curve"][-1]):
+            break
+        if end <= model.num_timesteps:
+            continue
+        start = time.perf_counter()
+        model.learn(end - model.num_timesteps, reset_num_timesteps=False)
+        progress["train_s"] += time.perf_counter() - start
+        progress["curve"].append(evaluate(model))
+        print(f"  {state.name}: {progress['curve'][-1]}", flush=True)
+        state.mkdir(parents=True, exist_ok=True)
+        model.save(state / "model.zip")
+        (state / "progress.json").write_text(json.dumps(progress))
+    return model, progress
+
+
+def learn_typing(
+    arm: str, reward: dict, budget: int, eval_every: int, seed: int, state: Path
+) -> dict:
+    import torch
 
     from envs.phrases import EVAL_PHRASES
     from envs.rewards import RewardConfig
     from envs.vector import BatchedVecEnv
-    from sweeper.trial import PPO_DEFAULTS, without_log_files
 
     torch.set_num_threads(1)
     config = RewardConfig(distance_kind="exponential", **reward)
@@ -107,104 +162,129 @@ def learn_typing(reward: dict, budget: int, eval_every: int, seed: int = 0) -> d
         "stop_at_mistake": STOP_AT_MISTAKE,
         "rest_between_keys": REST_BETWEEN_KEYS,
     }
-    venv = BatchedVecEnv("typing", N_ENVS, reward=config, seed=seed * 1000, **practice)
-    model = without_log_files(PPO("MlpPolicy", venv, seed=seed, verbose=0, **PPO_DEFAULTS))
-    train_s, curve = 0.0, []
-    for chunk in training_chunks(budget, eval_every):
-        start = time.perf_counter()
-        model.learn(chunk, reset_num_timesteps=False)
-        train_s += time.perf_counter() - start
-        cer, typed = typing_cer(model, EVAL_PHRASES)
-        one_hand, _ = typing_cer(model, EVAL_PHRASES[:10], hands=1)
-        curve.append([model.num_timesteps, round(cer, 4)])
-        print(
-            f"  typing {reward}: {model.num_timesteps} steps, CER {cer:.3f} (one hand "
-            f"{one_hand:.3f}); {EVAL_PHRASES[0]!r} -> {typed[0]!r}",
-            flush=True,
-        )
-        if os.environ.get("SAVE_MODEL"):
-            model.save(os.environ["SAVE_MODEL"])
-        if cer <= CER_TARGET:
-            break
+    venv = BatchedVecEnv("typing", N_ENVS, model=arm, reward=config, seed=seed * 1000, **practice)
+
+    def evaluate(model) -> list:
+        cer, typed = typing_cer(model, EVAL_PHRASES, arm=arm)
+        print(f"  {EVAL_PHRASES[0]!r} -> {typed[0]!r}", flush=True)
+        return [model.num_timesteps, round(cer, 4)]
+
+    chunks = training_chunks(budget, eval_every, arm)
+    model, progress = resumable_training(
+        state, venv, arm, seed, chunks, evaluate, lambda point: point[1] <= CER_TARGET
+    )
+    curve = progress["curve"]
     return {
+        "seed": seed,
         "cer": curve[-1][1],
         "steps": int(model.num_timesteps),
-        "wall_s": round(train_s, 1),
+        "wall_s": round(progress["train_s"], 1),
         "reached_target": curve[-1][1] <= CER_TARGET,
         "curve": curve,
     }
 
 
 def learn_remote_control(
-    reward: dict, task_kwargs: dict, budget: int, eval_every: int, seed: int = 0
+    arm: str, reward: dict, task_kwargs: dict, budget: int, eval_every: int, seed: int, state: Path
 ) -> dict:
     import torch
-    from stable_baselines3 import PPO
 
     import envs
-    from envs.evaluation import evaluate
+    from envs.evaluation import evaluate as evaluate_policy
     from envs.rewards import RewardConfig
     from envs.vector import BatchedVecEnv
-    from sweeper.trial import PPO_DEFAULTS, without_log_files
 
     torch.set_num_threads(1)
     config = RewardConfig(distance_kind="exponential", **reward)
-    venv = BatchedVecEnv("remote_control", N_ENVS, reward=config, seed=seed * 1000, **task_kwargs)
-    model = without_log_files(PPO("MlpPolicy", venv, seed=seed, verbose=0, **PPO_DEFAULTS))
-    eval_env = envs.make("remote_control", reward=config, **task_kwargs)
-    train_s, curve = 0.0, []
-    for chunk in training_chunks(budget, eval_every):
-        start = time.perf_counter()
-        model.learn(chunk, reset_num_timesteps=False)
-        train_s += time.perf_counter() - start
-        metrics = evaluate(model, eval_env, 10, 12345)["metrics"]
-        curve.append([model.num_timesteps, metrics["success_rate"], metrics["mean_distance"]])
-        print(f"  remote control {reward} {task_kwargs}: {curve[-1]}", flush=True)
-        if metrics["success_rate"] >= 1.0:
-            break
+    venv = BatchedVecEnv(
+        "remote_control", N_ENVS, model=arm, reward=config, seed=seed * 1000, **task_kwargs
+    )
+    eval_env = envs.make("remote_control", model=arm, reward=config, **task_kwargs)
+
+    def evaluate(model) -> list:
+        metrics = evaluate_policy(model, eval_env, 10, 12345)["metrics"]
+        return [model.num_timesteps, metrics["success_rate"], metrics["mean_distance"]]
+
+    chunks = training_chunks(budget, eval_every, arm)
+    model, progress = resumable_training(
+        state, venv, arm, seed, chunks, evaluate, lambda point: point[1] >= 1.0
+    )
+    curve = progress["curve"]
     return {
+        "seed": seed,
         "success_rate": curve[-1][1],
         "mean_distance": round(curve[-1][2], 4),
         "steps": int(model.num_timesteps),
-        "wall_s": round(train_s, 1),
+        "wall_s": round(progress["train_s"], 1),
         "curve": curve,
     }
+
+
+def run_job(arm: str, task: str, name: str, seed: int, args: argparse.Namespace) -> dict:
+    """One (task, reward, seed): its run, continued from its saved state when there is one."""
+    state = STATE / f"case_{arm}_{task}_{name}_{seed}"
+    if task == "typing":
+        budget = args.budget or BUDGET["typing"].get(arm, BUDGET["typing"]["mobl26"])
+        reward = TYPING_REWARDS[name]
+        return learn_typing(arm, reward, budget, args.eval_every, seed, state)
+    reward, kwargs = REMOTE_REWARDS[name]
+    budget = args.remote_budget or BUDGET["remote_control"]
+    return learn_remote_control(arm, reward, kwargs, budget, args.eval_every, seed, state)
+
+
+def merge(path: Path, key: str, run: dict) -> dict:
+    """Add a run to the stored results under `key` (a seed run again replaces its earlier
+    run), under a lock: invocations side by side merge."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path.with_suffix(".lock"), "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        out = json.loads(path.read_text()) if path.exists() else {}
+        by_seed = {r["seed"]: r for r in out.get(key, {}).get("runs", [])}
+        by_seed[run["seed"]] = run
+        out[key] = {"runs": [by_seed[s] for s in sorted(by_seed)]}
+        tmp = path.with_suffix(".tmp")
+        tmp.write_text(json.dumps(out) + "\n")
+        os.replace(tmp, path)
+    return out
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--model", default="arm")
     ap.add_argument("--tasks", default="typing,remote_control")
     ap.add_argument("--rewards", default="distance+bonus")
-    ap.add_argument("--budget", type=int, default=2_000_000)
+    ap.add_argument("--budget", type=int, help="typing (default: arm 2M, mobl26 3M)")
     ap.add_argument("--eval-every", type=int, default=250_000)
-    ap.add_argument("--remote-budget", type=int, default=5_000_000)
-    ap.add_argument("--seed", type=int, default=0, help="training seed (PPO and envs)")
+    ap.add_argument("--remote-budget", type=int, help="remote control (default 5M)")
+    ap.add_argument("--seeds", type=int, default=1, help="seeds 0..N-1")
+    ap.add_argument("--seed", type=int, action="append", help="only these seeds")
+    ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     args = ap.parse_args()
-    out: dict = {}
     tables = {"typing": TYPING_REWARDS, "remote_control": REMOTE_REWARDS}
-    for task in args.tasks.split(","):  # check every name before training anything
+    tasks, names = args.tasks.split(","), args.rewards.split(",")
+    for task in tasks:  # check every name before training anything
         if task not in tables:
             raise SystemExit(f"--tasks {task!r}: choose typing or remote_control")
-        for name in args.rewards.split(","):
+        for name in names:
             if name not in tables[task]:
                 choices = ", ".join(tables[task])
                 raise SystemExit(f"--rewards {name!r} for {task}: choose from {choices}")
-    for task in args.tasks.split(","):
-        rewards = tables[task]
-        for name in args.rewards.split(","):
+    seeds = args.seed if args.seed is not None else list(range(args.seeds))
+    jobs = [(task, name, seed) for task in tasks for name in names for seed in seeds]
+    path, out = results_path(args.model), {}
+    with ProcessPoolExecutor(args.workers) as pool:
+        futures = {job: pool.submit(run_job, args.model, *job, args) for job in jobs}
+        for (task, name, _), future in futures.items():  # merged as each finishes
             key = task if name == "distance+bonus" else f"{task}_{name}"
-            if task == "typing":
-                out[key] = learn_typing(rewards[name], args.budget, args.eval_every, args.seed)
-            else:
-                reward, kwargs = rewards[name]
-                budget = args.remote_budget
-                out[key] = learn_remote_control(reward, kwargs, budget, args.eval_every, args.seed)
+            out = merge(path, key, future.result())
+    keys = [t if n == "distance+bonus" else f"{t}_{n}" for t in tasks for n in names]
     if args.json:
-        print(json.dumps(out))
-    else:
-        for k, v in out.items():
-            print(k, {m: v[m] for m in v if m != "curve"})
+        print(json.dumps({k: out[k] for k in keys}))
+        return
+    for key in keys:
+        for run in out[key]["runs"]:
+            print(key, {m: v for m, v in run.items() if m != "curve"})
 
 
 if __name__ == "__main__":
