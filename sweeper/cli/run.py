@@ -71,13 +71,18 @@ def validate(file: str) -> None:
 
 def effort_coefficients(model: Any) -> str:
     """The effort coefficients the trials of this model will use, as validate shows them."""
-    from envs.models import load_model
+    from envs.model_declarations import MODELS
     from envs.rewards import AUTHORS_EFFORT
 
-    try:
-        own = load_model(model).effort
-    except Exception as exc:  # the model is checked again, with its error, when trials run
-        return f"unknown (the model does not load: {exc})"
+    if isinstance(model, str) and model in MODELS:
+        own = MODELS[model].effort  # declared: no need to build the model again
+    else:
+        from envs.models import load_model
+
+        try:
+            own = load_model(model).effort
+        except Exception as exc:  # the model is checked again, with its error, when trials run
+            return f"unknown (the model does not load: {exc})"
     values = ", ".join(f"{k}={v:.4g}" for k, v in (own or AUTHORS_EFFORT).to_dict().items())
     return values + ("" if own else " (the authors' MoBL values: this model is not calibrated)")
 
