@@ -2,12 +2,12 @@
 
     python benchmarks/learn_reliability.py --model mobl26 --task pointing --seeds 8
         [--budget 1500000] [--hyperparameters '{"learning_rate": 1e-4}']
-        [--normalize-observations] [--json]
+        [--normalize-observations] [--normalize-returns] [--json]
         [--collect] [--state runs/reliability]
 
 Writes a study (exponential distance 1 + bonus 8, or 0.5 for tracking; no effort; 16 envs; the
-model's PPO defaults with `--hyperparameters` over them; `--normalize-observations` sets
-`train.normalize_observations`) in the `--state` folder and runs it
+model's PPO defaults with `--hyperparameters` over them; `--normalize-observations` and
+`--normalize-returns` set those `train` options) in the `--state` folder and runs it
 with `sweeper submit` (two trials at a time); the same command again continues the study where
 a crash or the end of a session left it and never trains a finished seed again. `--collect`
 only writes the results of the seeds finished so far (while the study runs elsewhere). Each
@@ -187,9 +187,9 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=8, help="seeds 0..N-1")
     parser.add_argument("--budget", type=int, default=1_500_000)
     parser.add_argument("--hyperparameters", default="{}", help="JSON over the PPO defaults")
-    parser.add_argument(
-        "--normalize-observations", action="store_true", help="train.normalize_observations"
-    )
+    for option in ("normalize_observations", "normalize_returns"):
+        flag = "--" + option.replace("_", "-")
+        parser.add_argument(flag, action="store_true", help=f"train.{option}")
     parser.add_argument("--json", action="store_true")
     parser.add_argument(
         "--collect", action="store_true", help="write the seeds finished so far; train nothing"
@@ -198,7 +198,8 @@ def main() -> None:
     args = parser.parse_args()
     STATE = args.state.resolve()
     overrides = json.loads(args.hyperparameters)
-    options = {"normalize_observations": True} if args.normalize_observations else {}
+    names = ("normalize_observations", "normalize_returns")
+    options = {name: True for name in names if getattr(args, name)}
     defaults = {**defaults_for(args.model, overrides), **options}
     name = study_name(args.model, args.task, args.budget, defaults)
     if not args.collect:

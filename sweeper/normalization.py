@@ -1,4 +1,5 @@
-"""Observation normalisation kept inside the policy (`train.normalize_observations`).
+"""Observation normalisation kept inside the policy (`train.normalize_observations`), and
+return normalisation of the training env (`train.normalize_returns`).
 
 `ObservationNormalizer`, the policy's features extractor, standardises each observation by the
 running mean and variance of the observations the policy was trained on. They are buffers of
@@ -7,6 +8,11 @@ videos) and no wrapper has to travel with a model. `NormalizerUpdate`, a trainin
 changes them only between rollouts: it keeps a rollout's observations when the rollout ends and
 folds them in when the next one starts, so that PPO's update of a rollout uses the
 normalisation its actions were sampled under.
+
+Return normalisation divides each training reward by the running standard deviation of the
+discounted return (SB3's `VecNormalize`, rewards only). It changes what the policy learns from,
+not what it sees, so nothing has to be saved with the model (a resumed trial starts the
+statistics again); evaluations use the task's own metrics.
 """
 
 from __future__ import annotations
@@ -16,6 +22,7 @@ import numpy as np
 import torch
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
 CLIP = 10.0  # standardised values beyond +-CLIP are clipped
 EPS = 1e-8
@@ -72,3 +79,8 @@ class NormalizerUpdate(BaseCallback):
 
     def _on_step(self) -> bool:
         return True
+
+
+def with_normalized_returns(venv: VecEnv, gamma: float) -> VecNormalize:
+    """The training env with its rewards scaled by the running std of discounted returns."""
+    return VecNormalize(venv, norm_obs=False, norm_reward=True, gamma=gamma)

@@ -61,6 +61,8 @@ class TrainSpec(Strict):
     stop_at: float | None = None
     # standardise observations by running statistics kept in the policy (PPO only; unset: off)
     normalize_observations: bool | None = None
+    # scale training rewards by the running std of discounted returns (unset: off)
+    normalize_returns: bool | None = None
     device: str = "cpu"
 
     @model_validator(mode="after")

@@ -34,7 +34,12 @@ from envs.tasks.declarations import env_class
 from envs.tasks.env import HCIEnv
 from envs.vector import BatchedVecEnv
 from sweeper.errors import SweeperError
-from sweeper.normalization import NormalizerUpdate, ObservationNormalizer, normalizers
+from sweeper.normalization import (
+    NormalizerUpdate,
+    ObservationNormalizer,
+    normalizers,
+    with_normalized_returns,
+)
 from sweeper.result import TrialResult
 from sweeper.spec import SweepSpec
 from sweeper.study.artifacts import ArtifactError, TrialFolder
@@ -310,6 +315,8 @@ class TrialRunner:
         write_atomic(self.dir / "worker.pid", str(os.getpid()))
         t0, c0 = time.time(), time.process_time()
         venv = make_vec_env(self.spec, self.reward, self.seed)
+        if self.spec.train.normalize_returns:
+            venv = with_normalized_returns(venv, algorithm_kwargs(self.spec).get("gamma", 0.99))
         self.eval_env = make_env(self.spec, self.reward, evaluation=True)
         model = self._model(venv)
         self._start_attempt()

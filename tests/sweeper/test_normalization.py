@@ -33,7 +33,8 @@ def test_running_statistics_are_those_of_all_observations_seen():
 @pytest.mark.slow
 def test_a_trial_learns_the_statistics_and_its_saved_policy_keeps_them(tmp_path):
     spec = load_spec(write_spec(tmp_path, steps=2048, extra=""))
-    train = spec.train.model_copy(update={"normalize_observations": True})
+    options = {"normalize_observations": True, "normalize_returns": True}  # the returns' too
+    train = spec.train.model_copy(update=options)
     spec = spec.model_copy(update={"train": train})
     (config, *_) = expand(spec)
     result = run_trial(spec, config.reward, 0, tmp_path / "trial")

@@ -100,6 +100,10 @@ def test_stop_at_ends_training_at_the_first_evaluation_that_reaches_it(tmp_path)
     assert [step for step, _ in result.curve] == [1024]
 
 
+# train options added after studies were stored, with a value that sets each
+NEW_TRAIN_OPTIONS = {"stop_at": 0.9, "normalize_observations": True, "normalize_returns": True}
+
+
 def test_unset_new_train_options_leave_the_ids_of_existing_studies_as_they_were(tmp_path):
     import hashlib
     import json
@@ -113,12 +117,12 @@ def test_unset_new_train_options_leave_the_ids_of_existing_studies_as_they_were(
         "model": spec.model,
         "task_kwargs": spec.task_kwargs,
         "reward": reward,
-        "train": spec.train.model_dump(exclude={"stop_at", "normalize_observations"}),
+        "train": spec.train.model_dump(exclude=set(NEW_TRAIN_OPTIONS)),
         "evaluation": spec.evaluation.model_dump(),
     }
     digest = hashlib.sha256(json.dumps(before, sort_keys=True, default=str).encode())
     assert config_id(spec, reward) == digest.hexdigest()[:12]
-    for option, value in (("stop_at", 0.9), ("normalize_observations", True)):
+    for option, value in NEW_TRAIN_OPTIONS.items():
         train = spec.train.model_copy(update={option: value})
         assert config_id(spec.model_copy(update={"train": train}), reward) != config_id(
             spec, reward
