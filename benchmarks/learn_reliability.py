@@ -9,14 +9,16 @@ Writes a study (exponential distance 1 + bonus 8, or 0.5 for tracking; no effort
 model's PPO defaults with `--hyperparameters` over them; `--normalize-observations` and
 `--normalize-returns` set those `train` options) in the `--state` folder and runs it
 with `sweeper submit` (two trials at a time); the same command again continues the study where
-a crash or the end of a session left it and never trains a finished seed again. `--collect`
+a crash left it and never trains a finished seed again: seeds already in the committed results
+for the same model, task, budget, defaults and CPU are not trained again (a later session, on a
+new machine without this one's study, trains only the seeds still missing). `--collect`
 only writes the results of the seeds finished so far (while the study runs elsewhere). Each
 trial evaluates every 100k steps (5 episodes, as the paper) and stops at 90% success
 (`train.stop_at`).
 
 Per seed: the learning curve, the steps to 90% success (None: not within the budget) and the
 final diagnostics, in `benchmarks/results/learn_reliability_runs.json`. Per (model, task,
-budget, defaults): one line of `benchmarks/results/learn_reliability.json` with the share of
+budget, defaults, CPU): one line of `benchmarks/results/learn_reliability.json` with the share of
 seeds that reached 90% and their median steps (a seed that did not counts as slower than all).
 """
 
@@ -63,7 +65,7 @@ def study_name(model: str, task: str, budget: int, defaults: dict[str, Any]) -> 
 
 
 def write_spec(
-    name: str, model: str, task: str, seeds: int, budget: int, hyper: dict, options: dict
+    name: str, model: str, task: str, seeds: list[int], budget: int, hyper: dict, options: dict
 ) -> Path:
     spec = {
         "study": name,
@@ -74,7 +76,7 @@ def write_spec(
             "distance_kind": "exponential",
             "distance_weight": 1.0,
         },
-        "seeds": list(range(seeds)),
+        "seeds": seeds,
         "train": {
             "total_timesteps": budget,
             "n_envs": 16,
@@ -116,9 +118,12 @@ def steps_to(curve: list[tuple[int, float]], target: float) -> int | None:
 def collect(name: str) -> list[dict[str, Any]]:
     """Per completed seed of the study: curve, steps to 90%, final metrics and diagnostics."""
     from sweeper.study.storage import open_storage
-    from sweeper.study.store import load_study, trials
+    from sweeper.study.store import load_study, study_exists, trials
 
-    study, _ = load_study(name, open_storage(storage_url()))
+    storage = open_storage(storage_url())
+    if not study_exists(storage, name):
+        return []
+    study, _ = load_study(name, storage)
     runs = []
     for t in trials(study, ("COMPLETE",)):
         curve = sorted(t.intermediate_values.items())
@@ -165,6 +170,18 @@ def key(line: dict) -> tuple:
     return (line["model"], line["task"], line["budget"], defaults, line.get("cpu"))
 
 
+def recorded_runs(line: dict) -> dict[int, dict]:
+    """The runs the committed results hold for this line (same model, task, budget, defaults
+    and CPU), by seed: a later session (a new machine, without this one's study) trains only
+    the seeds still missing."""
+    if not RUNS.exists():
+        return {}
+    for text in RUNS.read_text().splitlines():
+        if text and key(json.loads(text)) == key(line):
+            return {r["seed"]: r for r in json.loads(text)["runs"]}
+    return {}
+
+
 def merge(path: Path, line: dict) -> None:
     """Replace the line of the same (model, task, budget, defaults, cpu) or add it, under a lock
     (invocations side by side)."""
@@ -202,10 +219,14 @@ def main() -> None:
     options = {name: True for name in names if getattr(args, name)}
     defaults = {**defaults_for(args.model, overrides), **options}
     name = study_name(args.model, args.task, args.budget, defaults)
-    if not args.collect:
-        path = write_spec(name, args.model, args.task, args.seeds, args.budget, overrides, options)
+    ident = {"model": args.model, "task": args.task, "budget": args.budget}
+    done = recorded_runs({**ident, "defaults": defaults, "cpu": cpu_name()})
+    missing = [seed for seed in range(args.seeds) if seed not in done]
+    if not args.collect and missing:
+        path = write_spec(name, args.model, args.task, missing, args.budget, overrides, options)
         run_study(path, name)
-    runs = collect(name)
+    by_seed = {**done, **{r["seed"]: r for r in collect(name)}}
+    runs = [by_seed[seed] for seed in sorted(by_seed)]
     line = summary(args.model, args.task, args.budget, defaults, runs)
     merge(RESULTS, line)
     merge(

@@ -15,7 +15,7 @@ spec_of.loader.exec_module(reliability)
 
 
 def run(seed, curve):
-    return {"seed": seed, "steps_to_90": reliability.steps_to(curve, reliability.TARGET)}
+    return {"seed": seed, "curve": curve, "steps_to_90": reliability.steps_to(curve, 0.9)}
 
 
 def test_a_line_has_the_share_and_the_median_with_misses_counted_as_slowest():
@@ -43,3 +43,29 @@ def test_a_line_replaces_only_the_same_model_task_budget_defaults_and_cpu(tmp_pa
         reliability.merge(path, line)
     lines = [json.loads(s) for s in path.read_text().splitlines()]
     assert lines == [amd, other, {**intel, "share": 0.75}]
+
+
+def test_a_later_session_trains_only_the_seeds_the_results_do_not_hold(tmp_path, monkeypatch):
+    monkeypatch.setattr(reliability, "RESULTS", tmp_path / "lines.json")
+    monkeypatch.setattr(reliability, "RUNS", tmp_path / "runs.json")
+    defaults = reliability.defaults_for("arm", {})
+    line = {"model": "arm", "task": "pointing", "budget": 1000, "defaults": defaults}
+    done = [run(0, [[1000, 0.95]]), run(1, [[1000, 0.1]])]
+    other_cpu = {**line, "cpu": "another CPU", "runs": [run(2, [[1000, 1.0]])]}
+    reliability.merge(reliability.RUNS, {**line, "cpu": reliability.cpu_name(), "runs": done})
+    reliability.merge(reliability.RUNS, other_cpu)
+    submitted = []
+
+    def run_study(path, name):  # the sweeper's submit, recording which seeds it was given
+        submitted.append(__import__("yaml").safe_load(path.read_text())["seeds"])
+
+    monkeypatch.setattr(reliability, "run_study", run_study)
+    argv = ["learn_reliability.py", "--model", "arm", "--budget", "1000", "--state", str(tmp_path)]
+    monkeypatch.setattr("sys.argv", [*argv, "--seeds", "2"])
+    reliability.main()
+    assert submitted == []  # both seeds held: nothing to train
+    monkeypatch.setattr("sys.argv", [*argv, "--seeds", "4"])
+    reliability.main()
+    assert submitted == [[2, 3]]  # seed 2 of another CPU is another sample: trained here
+    (mine,) = [json.loads(s) for s in reliability.RESULTS.read_text().splitlines()]
+    assert mine["seeds"] == [0, 1] and mine["steps_to_90"] == [1000, None]
