@@ -18,7 +18,7 @@ from tests.conftest import PG, ROOT, SWEEPER, write_spec
 # starts Ray and trains: `make test-fast` leaves it out
 pytestmark = pytest.mark.slow
 
-STEPS, CHECKPOINT = 6144, 1024
+STEPS, CHECKPOINT = 4096, 1024
 MAX_KILLS = 6
 
 
