@@ -2,7 +2,7 @@
 
     python benchmarks/learn_reliability.py --model mobl26 --task pointing --seeds 8
         [--budget 1500000] [--hyperparameters '{"learning_rate": 1e-4}']
-        [--normalize-observations] [--normalize-returns] [--json]
+        [--normalize-observations] [--normalize-returns] [--need K] [--json]
         [--collect] [--state runs/reliability]
 
 Writes a study (exponential distance 1 + bonus 8, or 0.5 for tracking; no effort; 16 envs; the
@@ -11,7 +11,9 @@ model's PPO defaults with `--hyperparameters` over them; `--normalize-observatio
 with `sweeper submit` (two trials at a time); the same command again continues the study where
 a crash left it and never trains a finished seed again: seeds already in the committed results
 for the same model, task, budget, defaults and CPU are not trained again (a later session, on a
-new machine without this one's study, trains only the seeds still missing). `--collect`
+new machine without this one's study, trains only the seeds still missing). `--need K` stops
+the run once more than N - K seeds have missed the target (K of N can no longer reach it: a
+candidate that has failed trains no further). `--collect`
 only writes the results of the seeds finished so far (while the study runs elsewhere). Each
 trial evaluates every 100k steps (5 episodes, as the paper) and stops at 90% success
 (`train.stop_at`).
@@ -29,8 +31,11 @@ import fcntl
 import hashlib
 import json
 import os
+import signal
 import subprocess
 import sys
+import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -44,6 +49,7 @@ BONUS = {"tracking": 0.5}  # the paper's; 8 elsewhere
 TARGET = 0.9
 EVAL_EVERY = 100_000
 SWEEPER = [sys.executable, "-m", "sweeper.cli"]
+POLL_S = 60.0  # how often a run looks whether --need can still be met
 
 
 def cpu_name() -> str:
@@ -100,15 +106,25 @@ def storage_url() -> str:
     return f"sqlite:///{STATE / 'reliability.db'}"
 
 
-def run_study(path: Path, name: str) -> None:
-    """`sweeper submit` the study (`--extend` when it exists: more seeds, or a resume)."""
+def run_study(path: Path, name: str, failed: Callable[[], bool] = lambda: False) -> None:
+    """`sweeper submit` the study (`--extend` when it exists: more seeds, or a resume); the
+    driver is stopped (SIGTERM: its running trials go back to the queue) once `failed()`."""
     from sweeper.study.storage import open_storage
     from sweeper.study.store import study_exists
 
     storage = storage_url()
     exists = study_exists(open_storage(storage), name)
     command = [*SWEEPER, "submit", str(path), "--storage", storage, "--max-parallel", "2"]
-    subprocess.run(command + (["--extend"] if exists else []), check=True)
+    driver = subprocess.Popen(command + (["--extend"] if exists else []))
+    while driver.poll() is None:
+        time.sleep(POLL_S)
+        if failed():
+            print(f"{name}: the target share is out of reach; stopping", flush=True)
+            driver.send_signal(signal.SIGTERM)
+            driver.wait()
+            return
+    if driver.returncode != 0:
+        raise SystemExit(f"sweeper submit of {name} failed ({driver.returncode})")
 
 
 def steps_to(curve: list[tuple[int, float]], target: float) -> int | None:
@@ -207,6 +223,12 @@ def main() -> None:
     for option in ("normalize_observations", "normalize_returns"):
         flag = "--" + option.replace("_", "-")
         parser.add_argument(flag, action="store_true", help=f"train.{option}")
+    parser.add_argument(
+        "--need",
+        type=int,
+        help="stop once fewer than this many of the seeds can still reach 90%% (a candidate "
+        "that can no longer meet the target trains no further)",
+    )
     parser.add_argument("--json", action="store_true")
     parser.add_argument(
         "--collect", action="store_true", help="write the seeds finished so far; train nothing"
@@ -222,9 +244,15 @@ def main() -> None:
     ident = {"model": args.model, "task": args.task, "budget": args.budget}
     done = recorded_runs({**ident, "defaults": defaults, "cpu": cpu_name()})
     missing = [seed for seed in range(args.seeds) if seed not in done]
-    if not args.collect and missing:
+
+    def failed() -> bool:  # more seeds missed the target than --need allows
+        runs = {**done, **{r["seed"]: r for r in collect(name)}}
+        missed = sum(r["steps_to_90"] is None for r in runs.values())
+        return args.need is not None and missed > args.seeds - args.need
+
+    if not args.collect and missing and not failed():
         path = write_spec(name, args.model, args.task, missing, args.budget, overrides, options)
-        run_study(path, name)
+        run_study(path, name, failed)
     by_seed = {**done, **{r["seed"]: r for r in collect(name)}}
     runs = [by_seed[seed] for seed in sorted(by_seed)]
     line = summary(args.model, args.task, args.budget, defaults, runs)

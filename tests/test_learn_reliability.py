@@ -56,7 +56,7 @@ def test_a_later_session_trains_only_the_seeds_the_results_do_not_hold(tmp_path,
     reliability.merge(reliability.RUNS, other_cpu)
     submitted = []
 
-    def run_study(path, name):  # the sweeper's submit, recording which seeds it was given
+    def run_study(path, name, failed):  # the sweeper's submit: which seeds it was given
         submitted.append(__import__("yaml").safe_load(path.read_text())["seeds"])
 
     monkeypatch.setattr(reliability, "run_study", run_study)
@@ -69,3 +69,10 @@ def test_a_later_session_trains_only_the_seeds_the_results_do_not_hold(tmp_path,
     assert submitted == [[2, 3]]  # seed 2 of another CPU is another sample: trained here
     (mine,) = [json.loads(s) for s in reliability.RESULTS.read_text().splitlines()]
     assert mine["seeds"] == [0, 1] and mine["steps_to_90"] == [1000, None]
+    # --need: with 1 of 2 held seeds missed, 8 seeds can still give 7, but not 8
+    monkeypatch.setattr("sys.argv", [*argv, "--seeds", "8", "--need", "7"])
+    reliability.main()
+    assert submitted[-1] == [2, 3, 4, 5, 6, 7]
+    monkeypatch.setattr("sys.argv", [*argv, "--seeds", "8", "--need", "8"])
+    reliability.main()
+    assert len(submitted) == 2  # out of reach already: nothing trained
