@@ -11,10 +11,13 @@ cd "$(dirname "$0")/.." || exit 1
 PY=${PYTHON:-.venv/bin/python}
 STATE=${STATE:-runs/reliability}  # the studies' folder: keep one across worktrees to continue them
 run() { "$PY" benchmarks/learn_reliability.py --model mobl26 --seeds 8 --state "$STATE" --task "$@"; }
-# measured: today's defaults on pointing (AMD EPYC VM: 5 of 8); target_kl 0.02 on pointing
-# (Intel Xeon VM: stopped after 2 seeds, slower learning, 1 of 2 within 1.5M)
-run pointing --normalize-observations
+# measured: today's defaults on pointing (AMD EPYC VM: 5 of 8); on the Intel Xeon VM target_kl
+# 0.02 (1 of 2, slower learning) and observation normalisation (0 of 2: much larger updates,
+# stalled at 0.72-0.88), both stopped once 7 of 8 was out of reach. Seeds already in the
+# committed results (same defaults and CPU) are not trained again.
+run pointing                      # today's defaults on this CPU
 run choice_reaction
-run choice_reaction --normalize-observations
-run pointing
-run pointing --hyperparameters '{"learning_rate": 0.0001}'
+# candidates: stop once 7 of 8 is out of reach
+run pointing --need 7 --normalize-observations --hyperparameters '{"learning_rate": 0.0001}'
+run pointing --need 7 --normalize-observations --normalize-returns --hyperparameters '{"learning_rate": 0.0001}'
+run pointing --need 7 --hyperparameters '{"learning_rate": 0.0001}'
