@@ -2,21 +2,20 @@
 
     python benchmarks/learn_reliability.py --model mobl26 --task pointing --seeds 8
         [--budget 1500000] [--hyperparameters '{"learning_rate": 1e-4}']
-        [--normalize-observations] [--normalize-returns] [--need K] [--json]
+        [--train '{"normalize_observations": true}'] [--need K] [--json]
         [--collect] [--state runs/reliability]
 
 Writes a study (exponential distance 1 + bonus 8, or 0.5 for tracking; no effort; 16 envs; the
-model's PPO defaults with `--hyperparameters` over them; `--normalize-observations` and
-`--normalize-returns` set those `train` options) in the `--state` folder and runs it
-with `sweeper submit` (two trials at a time); the same command again continues the study where
-a crash left it and never trains a finished seed again: seeds already in the committed results
-for the same model, task, budget, defaults and CPU are not trained again (a later session, on a
-new machine without this one's study, trains only the seeds still missing). `--need K` stops
-the run once more than N - K seeds have missed the target (K of N can no longer reach it: a
-candidate that has failed trains no further). `--collect`
-only writes the results of the seeds finished so far (while the study runs elsewhere). Each
-trial evaluates every 100k steps (5 episodes, as the paper) and stops at 90% success
-(`train.stop_at`).
+model's PPO defaults with `--hyperparameters` over them; `--train` adds `train` options such as
+`normalize_observations`, `normalize_returns`, `learning_rate_schedule`) in the `--state`
+folder and runs it with `sweeper submit` (two trials at a time); the same command again
+continues the study where a crash left it and never trains a finished seed again: seeds already
+in the committed results for the same model, task, budget, defaults and CPU are not trained
+again (a later session, on a new machine without this one's study, trains only the seeds still
+missing). `--need K` stops the run once more than N - K seeds have missed the target (K of N
+can no longer reach it: a candidate that has failed trains no further). `--collect` only writes
+the results of the seeds finished so far (while the study runs elsewhere). Each trial evaluates
+every 100k steps (5 episodes, as the paper) and stops at 90% success (`train.stop_at`).
 
 Per seed: the learning curve, the steps to 90% success (None: not within the budget) and the
 final diagnostics, in `benchmarks/results/learn_reliability_runs.json`. Per (model, task,
@@ -220,9 +219,9 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=8, help="seeds 0..N-1")
     parser.add_argument("--budget", type=int, default=1_500_000)
     parser.add_argument("--hyperparameters", default="{}", help="JSON over the PPO defaults")
-    for option in ("normalize_observations", "normalize_returns"):
-        flag = "--" + option.replace("_", "-")
-        parser.add_argument(flag, action="store_true", help=f"train.{option}")
+    parser.add_argument(
+        "--train", default="{}", help='JSON of train options: {"normalize_observations": true}'
+    )
     parser.add_argument(
         "--need",
         type=int,
@@ -237,8 +236,7 @@ def main() -> None:
     args = parser.parse_args()
     STATE = args.state.resolve()
     overrides = json.loads(args.hyperparameters)
-    names = ("normalize_observations", "normalize_returns")
-    options = {name: True for name in names if getattr(args, name)}
+    options = json.loads(args.train)
     defaults = {**defaults_for(args.model, overrides), **options}
     name = study_name(args.model, args.task, args.budget, defaults)
     ident = {"model": args.model, "task": args.task, "budget": args.budget}

@@ -18,6 +18,6 @@ run() { "$PY" benchmarks/learn_reliability.py --model mobl26 --seeds 8 --state "
 run pointing                      # today's defaults on this CPU
 run choice_reaction
 # candidates: stop once 7 of 8 is out of reach
-run pointing --need 7 --normalize-observations --hyperparameters '{"learning_rate": 0.0001}'
-run pointing --need 7 --normalize-observations --normalize-returns --hyperparameters '{"learning_rate": 0.0001}'
+run pointing --need 7 --train '{"learning_rate_schedule": "linear"}'
+run pointing --need 7 --train '{"normalize_observations": true}' --hyperparameters '{"learning_rate": 0.0001}'
 run pointing --need 7 --hyperparameters '{"learning_rate": 0.0001}'

@@ -63,6 +63,8 @@ class TrainSpec(Strict):
     normalize_observations: bool | None = None
     # scale training rewards by the running std of discounted returns (unset: off)
     normalize_returns: bool | None = None
+    # linear: the learning rate falls from its value to 0 over total_timesteps (unset: constant)
+    learning_rate_schedule: Literal["constant", "linear"] | None = None
     device: str = "cpu"
 
     @model_validator(mode="after")

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import fcntl
+import inspect
 import json
 import logging
 import os
@@ -67,12 +68,28 @@ def ppo_defaults(model: Any) -> dict[str, Any]:
     return {**PPO_DEFAULTS, **(declared.ppo if declared else {})}
 
 
+class LinearDecay:
+    """A learning rate falling linearly from `initial` to 0 over the training (SB3 calls it with
+    the share of the budget still to train; a resumed trial continues the same line)."""
+
+    def __init__(self, initial: float) -> None:
+        self.initial = initial
+
+    def __call__(self, progress_remaining: float) -> float:
+        return self.initial * progress_remaining
+
+
 def algorithm_kwargs(spec: SweepSpec) -> dict[str, Any]:
     """The algorithm's keyword arguments for a spec: PPO's defaults for the model, the spec's
-    hyperparameters over them, and the observation normaliser as the policy's features
-    extractor with `train.normalize_observations`."""
+    hyperparameters over them, the learning rate's schedule (`train.learning_rate_schedule`)
+    and the observation normaliser as the policy's features extractor with
+    `train.normalize_observations`."""
     kwargs = ppo_defaults(spec.model) if spec.train.algorithm == "PPO" else {}
     kwargs = {**kwargs, **spec.train.hyperparameters}
+    if spec.train.learning_rate_schedule == "linear":
+        algorithm = ALGORITHMS[spec.train.algorithm]
+        default = inspect.signature(algorithm).parameters["learning_rate"].default
+        kwargs["learning_rate"] = LinearDecay(float(kwargs.get("learning_rate", default)))
     if spec.train.normalize_observations:
         policy = {
             **kwargs.get("policy_kwargs", {}),

@@ -33,13 +33,20 @@ def test_running_statistics_are_those_of_all_observations_seen():
 @pytest.mark.slow
 def test_a_trial_learns_the_statistics_and_its_saved_policy_keeps_them(tmp_path):
     spec = load_spec(write_spec(tmp_path, steps=2048, extra=""))
-    options = {"normalize_observations": True, "normalize_returns": True}  # the returns' too
+    # with the other training options of the reliability candidates: all in one training
+    options = {
+        "normalize_observations": True,
+        "normalize_returns": True,
+        "learning_rate_schedule": "linear",
+    }
     train = spec.train.model_copy(update=options)
     spec = spec.model_copy(update={"train": train})
     (config, *_) = expand(spec)
     result = run_trial(spec, config.reward, 0, tmp_path / "trial")
     assert result.steps == 2048 and 0.0 <= result.metrics["success_rate"] <= 1.0
-    policy = PPO.load(tmp_path / "trial" / "final_model.zip", device="cpu").policy
+    model = PPO.load(tmp_path / "trial" / "final_model.zip", device="cpu")
+    assert model.lr_schedule(1.0) == 3e-4 and model.lr_schedule(0.5) == 1.5e-4  # saved with it
+    policy = model.policy
     (normalizer,) = normalizers(policy)  # one, shared by actor and critic
     # rollouts of 4 envs x 128 steps, each folded in before the next is collected: all but the
     # last one

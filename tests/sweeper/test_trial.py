@@ -101,7 +101,24 @@ def test_stop_at_ends_training_at_the_first_evaluation_that_reaches_it(tmp_path)
 
 
 # train options added after studies were stored, with a value that sets each
-NEW_TRAIN_OPTIONS = {"stop_at": 0.9, "normalize_observations": True, "normalize_returns": True}
+NEW_TRAIN_OPTIONS = {
+    "stop_at": 0.9,
+    "normalize_observations": True,
+    "normalize_returns": True,
+    "learning_rate_schedule": "linear",
+}
+
+
+def test_a_linear_schedule_starts_at_the_learning_rate_and_ends_at_0(tmp_path):
+    from sweeper.trial import algorithm_kwargs
+
+    spec = load_spec(write_spec(tmp_path))
+    for given, start in (({}, 3e-4), ({"learning_rate": 1e-3}, 1e-3)):
+        train = spec.train.model_copy(
+            update={"learning_rate_schedule": "linear", "hyperparameters": given}
+        )
+        schedule = algorithm_kwargs(spec.model_copy(update={"train": train}))["learning_rate"]
+        assert (schedule(1.0), schedule(0.25), schedule(0.0)) == (start, start / 4, 0.0)
 
 
 def test_unset_new_train_options_leave_the_ids_of_existing_studies_as_they_were(tmp_path):
