@@ -34,9 +34,11 @@ system-deps:
 	  || { apt-get update -q && apt-get install -y -q --no-install-recommends $$missing; }; fi
 
 # all tests: those that start no Ray and train nothing on both cores, then the rest one by one
+# everything on both cores, except the slow tests that kill processes or wait for states of
+# concurrent work: those run one at a time, after the others
 test: venv
-	$(BIN)/python -m pytest -q -m "not slow" -n 2
-	$(BIN)/python -m pytest -q -m slow --durations=15
+	$(BIN)/python -m pytest -q -m "not serial" -n 2 --dist loadfile --durations=15
+	$(BIN)/python -m pytest -q -m serial --durations=15
 
 # everything that starts no Ray and trains nothing, on both cores
 test-fast: venv

@@ -17,7 +17,10 @@ run() { "$PY" benchmarks/learn_reliability.py --model mobl26 --seeds 8 --state "
 # committed results (same defaults and CPU) are not trained again.
 run pointing                      # today's defaults on this CPU
 run choice_reaction
-# candidates: stop once 7 of 8 is out of reach
+# candidates: stop once 7 of 8 is out of reach. Two failures to fix: seeds that never take off
+# (today's defaults, both CPUs) and seeds that stall below 90%, reached small targets not held
+# (target_kl 0.02, normalisation); a decaying learning rate for the second, smaller updates
+# for the first
 run pointing --need 7 --train '{"learning_rate_schedule": "linear"}'
+run pointing --need 7 --train '{"learning_rate_schedule": "linear"}' --hyperparameters '{"target_kl": 0.03}'
 run pointing --need 7 --train '{"normalize_observations": true}' --hyperparameters '{"learning_rate": 0.0001}'
-run pointing --need 7 --hyperparameters '{"learning_rate": 0.0001}'

@@ -51,6 +51,7 @@ def test_autotune_stops_at_budget_and_explains(tmp_path, ray_cluster):
     assert proc.stdout.strip().endswith(explained.strip().splitlines()[-1].strip())
 
 
+@pytest.mark.serial
 def test_autotune_resume_after_sigkill_continues_the_same_trace(tmp_path, ray_cluster):
     db = tmp_path / "k.db"
     env = {**os.environ, "PYTHONPATH": str(ROOT)}

@@ -27,7 +27,7 @@ from tests.conftest import (
 )
 
 # starts Ray and trains: `make test-fast` leaves it out
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.serial]
 
 
 @pytest.fixture(scope="module")

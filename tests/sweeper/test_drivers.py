@@ -14,7 +14,7 @@ from sweeper.study.store import open_storage
 from tests.conftest import PG, ROOT, SWEEPER, run_cli, write_spec
 
 # starts Ray and trains: `make test-fast` leaves it out
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.serial]
 
 STEPS, CHECKPOINT = 2048, 1024
 STALE_AFTER = "6"

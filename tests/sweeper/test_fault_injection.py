@@ -16,7 +16,7 @@ from sweeper.study.store import open_storage
 from tests.conftest import PG, ROOT, SWEEPER, write_spec
 
 # starts Ray and trains: `make test-fast` leaves it out
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.serial]
 
 STEPS, CHECKPOINT = 4096, 1024
 MAX_KILLS = 6

@@ -97,6 +97,7 @@ def test_four_trial_sweep_and_results_match_the_store(tmp_path):
     assert refused.returncode == 2 and "--extend" in refused.stderr
 
 
+@pytest.mark.serial
 def test_resume_after_sigkill_completes_each_trial_once(tmp_path, ray_cluster):
     db = tmp_path / "r.db"
     path = write_spec(tmp_path, study="crash", seeds=2, steps=4096)
@@ -154,6 +155,7 @@ def test_resume_after_sigkill_completes_each_trial_once(tmp_path, ray_cluster):
         assert load(db, "crash").trials[t.number].user_attrs == t.user_attrs
 
 
+@pytest.mark.serial
 def test_killed_worker_is_retried_from_its_checkpoint(tmp_path, ray_cluster):
     db = tmp_path / "w.db"
     budget, every = 8192, 2048
