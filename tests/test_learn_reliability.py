@@ -2,16 +2,11 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
-spec_of = importlib.util.spec_from_file_location(
-    "learn_reliability", ROOT / "benchmarks/learn_reliability.py"
-)
-reliability = importlib.util.module_from_spec(spec_of)
-spec_of.loader.exec_module(reliability)
+from tests.helpers.benchmark_module import benchmark_module
+
+reliability = benchmark_module("learn_reliability")
 
 
 def run(seed, curve):

@@ -3,23 +3,17 @@ benchmarks/results/paper_tables.json (benchmarks/paper_tables.py)."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
-from pathlib import Path
 
 import pytest
 import yaml
 
 from sweeper.expand import expand
 from sweeper.spec import load_spec
+from tests.helpers.benchmark_module import benchmark_module
 from tests.helpers.made_study import made_study
 
-ROOT = Path(__file__).resolve().parent.parent
-spec_of = importlib.util.spec_from_file_location(
-    "paper_tables", ROOT / "benchmarks/paper_tables.py"
-)
-paper_tables = importlib.util.module_from_spec(spec_of)
-spec_of.loader.exec_module(paper_tables)
+paper_tables = benchmark_module("paper_tables")
 
 # the issue's configurations per table: (bonus weight, distance kind or None)
 KINDS = ("absolute", "squared", "exponential")
