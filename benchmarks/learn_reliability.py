@@ -243,16 +243,17 @@ def main() -> None:
     done = recorded_runs({**ident, "defaults": defaults, "cpu": cpu_name()})
     missing = [seed for seed in range(args.seeds) if seed not in done]
 
+    def by_seed() -> dict[int, dict]:  # the committed seeds and the study's, the study's first
+        return {**done, **{r["seed"]: r for r in collect(name)}}
+
     def failed() -> bool:  # more seeds missed the target than --need allows
-        runs = {**done, **{r["seed"]: r for r in collect(name)}}
-        missed = sum(r["steps_to_90"] is None for r in runs.values())
+        missed = sum(r["steps_to_90"] is None for r in by_seed().values())
         return args.need is not None and missed > args.seeds - args.need
 
     if not args.collect and missing and not failed():
         path = write_spec(name, args.model, args.task, missing, args.budget, overrides, options)
         run_study(path, name, failed)
-    by_seed = {**done, **{r["seed"]: r for r in collect(name)}}
-    runs = [by_seed[seed] for seed in sorted(by_seed)]
+    runs = [run for _, run in sorted(by_seed().items())]
     line = summary(args.model, args.task, args.budget, defaults, runs)
     merge(RESULTS, line)
     merge(

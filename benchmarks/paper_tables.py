@@ -43,20 +43,18 @@ def submit(path: Path, storage: str) -> None:
     subprocess.run([*command, "--max-parallel", "2"], check=True, cwd=REPO)
 
 
-def table_lines(path: Path, storage: str) -> list[dict[str, Any]]:
-    """One line per configuration of the table's study with a completed seed ([] when the
-    study does not exist yet)."""
+def table_lines(path: Path, storage: Any) -> list[dict[str, Any]]:
+    """One line per configuration of the table's study in the opened `storage` with a
+    completed seed ([] when the study does not exist yet)."""
     from sweeper.results import mean_sem
     from sweeper.spec import load_spec
     from sweeper.study.records import records
-    from sweeper.study.storage import open_storage
     from sweeper.study.store import load_study, study_exists
 
     spec = load_spec(path)
-    opened = open_storage(storage)
-    if not study_exists(opened, spec.study):
+    if not study_exists(storage, spec.study):
         return []
-    study, _ = load_study(spec.study, opened)
+    study, _ = load_study(spec.study, storage)
     metric = METRIC.get(spec.task, "success_rate")
     done: dict[str, list[dict[str, Any]]] = {}
     for r in records(study):
@@ -109,9 +107,12 @@ def main() -> None:
     if args.run:
         for model, task in tables:
             submit(study_file(model, task), args.storage)
+    from sweeper.study.storage import open_storage
+
+    storage = open_storage(args.storage)  # opened once for all tables
     # every table of the storage: the selection only chooses what runs
     lines = [
-        line for m in MODELS for t in TASKS for line in table_lines(study_file(m, t), args.storage)
+        line for m in MODELS for t in TASKS for line in table_lines(study_file(m, t), storage)
     ]
     merge(RESULTS, lines)
     for line in lines:
