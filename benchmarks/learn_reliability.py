@@ -235,6 +235,7 @@ def main() -> None:
     parser.add_argument("--state", type=Path, default=STATE, help="folder of the study")
     args = parser.parse_args()
     STATE = args.state.resolve()
+    STATE.mkdir(parents=True, exist_ok=True)  # the storage lives there, studied or not
     overrides = json.loads(args.hyperparameters)
     options = json.loads(args.train)
     defaults = {**defaults_for(args.model, overrides), **options}
