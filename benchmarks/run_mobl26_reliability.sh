@@ -15,12 +15,14 @@ run() { "$PY" benchmarks/learn_reliability.py --model mobl26 --seeds 8 --state "
 # 0.02 (1 of 2, slower learning) and observation normalisation (0 of 2: much larger updates,
 # stalled at 0.72-0.88), both stopped once 7 of 8 was out of reach. Seeds already in the
 # committed results (same defaults and CPU) are not trained again.
-run pointing                      # today's defaults on this CPU
+# candidates first: each stops once 7 of 8 is out of reach. Two failures to fix: seeds that
+# never take off (today's defaults, both CPUs) and seeds that stall below 90%, reached small
+# targets not held (target_kl 0.02, normalisation). Normalisation made both seeds take off; a
+# learning rate decaying to 0 (or a lower one) should calm its large late updates
+run pointing --need 7 --train '{"normalize_observations": true, "learning_rate_schedule": "linear"}'
+run pointing --need 7 --train '{"normalize_observations": true}' --hyperparameters '{"learning_rate": 0.0001}'
+# today's defaults (on a CPU kind whose line is complete, nothing is trained)
+run pointing
 run choice_reaction
-# candidates: stop once 7 of 8 is out of reach. Two failures to fix: seeds that never take off
-# (today's defaults, both CPUs) and seeds that stall below 90%, reached small targets not held
-# (target_kl 0.02, normalisation); a decaying learning rate for the second, smaller updates
-# for the first
 run pointing --need 7 --train '{"learning_rate_schedule": "linear"}'
 run pointing --need 7 --train '{"learning_rate_schedule": "linear"}' --hyperparameters '{"target_kl": 0.03}'
-run pointing --need 7 --train '{"normalize_observations": true}' --hyperparameters '{"learning_rate": 0.0001}'
