@@ -55,7 +55,7 @@ def run_one(model: str, task: str, effort: str, weight: float, seed: int, steps:
     from envs.evaluation import evaluate
     from envs.rewards import RewardConfig
     from envs.vector import BatchedVecEnv
-    from sweeper.trial import ppo_defaults, without_log_files
+    from sweeper.trial import default_ppo, learn, without_log_files
 
     torch.set_num_threads(1)
     reward = RewardConfig(
@@ -80,13 +80,9 @@ def run_one(model: str, task: str, effort: str, weight: float, seed: int, steps:
         policy = without_log_files(PPO.load(checkpoint, env=venv, device="cpu"))
         print(f"# {checkpoint.name}: continuing at {policy.num_timesteps}", flush=True)
     else:
-        policy = without_log_files(
-            PPO("MlpPolicy", venv, seed=seed, verbose=0, **ppo_defaults(model))
-        )
+        policy = default_ppo(model, venv, seed)
     while policy.num_timesteps < steps:
-        policy.learn(
-            min(CHECKPOINT_EVERY, steps - policy.num_timesteps), reset_num_timesteps=False
-        )
+        learn(policy, min(CHECKPOINT_EVERY, steps - policy.num_timesteps))
         checkpoint.parent.mkdir(parents=True, exist_ok=True)
         policy.save(checkpoint)
     result = evaluate(policy, env, 5, 12345)

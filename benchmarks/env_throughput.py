@@ -29,7 +29,7 @@ import torch
 import envs
 from envs.errors import EnvConfigError
 from envs.vector import BatchedVecEnv
-from sweeper.trial import ppo_defaults, without_log_files
+from sweeper.trial import default_ppo, learn
 
 TASK = "pointing"
 ROUNDS = 10  # measurement windows of physics, env and vec, taking turns
@@ -84,15 +84,13 @@ def measure(model: str, seconds: float) -> dict:
     physics_rate = rates["physics"] * 100 / sim.frame_skip
     env_rate = rates["env"] * 20
     vec_rate = rates["vec"] * 5 * 16
-    from stable_baselines3 import PPO
-
     torch.set_num_threads(1)
-    ppo = without_log_files(PPO("MlpPolicy", vec, seed=0, verbose=0, **ppo_defaults(model)))
-    ppo.learn(4096)
+    ppo = default_ppo(model, vec, seed=0)
+    learn(ppo, 4096)
     ppo_rate = 0.0
     for _ in range(ROUNDS // 2):  # the best of several chunks of two rollouts and updates
         start = time.perf_counter()
-        ppo.learn(2 * 4096, reset_num_timesteps=False)
+        learn(ppo, 2 * 4096)
         ppo_rate = max(ppo_rate, 2 * 4096 / (time.perf_counter() - start))
     return {
         "model": model,

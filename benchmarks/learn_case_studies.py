@@ -4,7 +4,7 @@
         [--tasks typing,remote_control] [--rewards distance+bonus,distance,bonus,...]
         [--seeds N | --seed K ...] [--budget STEPS] [--remote-budget STEPS]
 
-Typing: PPO (16 batched envs, the model's defaults from `sweeper.trial.ppo_defaults`) trains
+Typing: PPO (16 batched envs, the model's defaults from `sweeper.trial.default_ppo`) trains
 the right hand on its half of the keyboard with the paper's reward (exponential distance w=1 +
 bonus w=30), practising 5 keys in a row per episode (going on after a mistake or time-out,
 resting up to 1 s between keys) on a keyboard shifted by up to 3 cm; every `--eval-every` steps
@@ -117,15 +117,14 @@ def resumable_training(state: Path, venv, arm: str, seed: int, chunks: list[int]
     `state` after every evaluation, and a rerun continues from them."""
     from stable_baselines3 import PPO
 
-    from sweeper.trial import ppo_defaults, without_log_files
+    from sweeper.trial import default_ppo, learn, without_log_files
 
     if (state / "model.zip").exists():
         model = without_log_files(PPO.load(state / "model.zip", env=venv, device="cpu"))
         progress = json.loads((state / "progress.json").read_text())
         print(f"  {state.name}: continuing at {model.num_timesteps}", flush=True)
     else:
-        model = PPO("MlpPolicy", venv, seed=seed, verbose=0, **ppo_defaults(arm))
-        model = without_log_files(model)
+        model = default_ppo(arm, venv, seed)
         progress = {"train_s": 0.0, "curve": []}
     end = 0
     for chunk in chunks:
@@ -135,7 +134,7 @@ def resumable_training(state: Path, venv, arm: str, seed: int, chunks: list[int]
         if end <= model.num_timesteps:
             continue
         start = time.perf_counter()
-        model.learn(end - model.num_timesteps, reset_num_timesteps=False)
+        learn(model, end - model.num_timesteps)
         progress["train_s"] += time.perf_counter() - start
         progress["curve"].append(evaluate(model))
         print(f"  {state.name}: {progress['curve'][-1]}", flush=True)

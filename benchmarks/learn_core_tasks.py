@@ -4,7 +4,7 @@
         [--seed K | --seeds 3] [--json]
 
 Per seed: PPO (16 batched envs x 256 steps, batch 256, 10 epochs; the model's defaults from
-`sweeper.trial.ppo_defaults`) on one core, a deterministic evaluation as in the paper (5
+`sweeper.trial.default_ppo`) on one core, a deterministic evaluation as in the paper (5
 episodes, fixed seed) every `--eval-every` steps. steps_to_90 / wall_s_to_90: first evaluation
 with success >= 90% (training wall time, without the evaluations); final_success: the
 evaluation after two more rounds. Tracking reports the final time inside and mean distance to
@@ -59,7 +59,7 @@ def run_seed(arm: str, task: str, seed: int, eval_every: int) -> dict:
     from envs.rewards import RewardConfig
     from envs.tasks.declarations import BUILTIN
     from envs.vector import BatchedVecEnv
-    from sweeper.trial import ppo_defaults, without_log_files
+    from sweeper.trial import default_ppo, learn, without_log_files
 
     torch.set_num_threads(1)
     reward = RewardConfig(
@@ -72,14 +72,12 @@ def run_seed(arm: str, task: str, seed: int, eval_every: int) -> dict:
         progress = json.loads((state / "progress.json").read_text())
         print(f"{arm} {task} seed {seed}: continuing at {model.num_timesteps}", flush=True)
     else:
-        model = without_log_files(
-            PPO("MlpPolicy", venv, seed=seed, verbose=0, **ppo_defaults(arm))
-        )
+        model = default_ppo(arm, venv, seed)
         progress = {"train_s": 0.0, "curve": [], "reached": None, "extra": 0}
     budget = BUDGET.get(arm, BUDGET["mobl26"])[task]
     while model.num_timesteps < budget:
         start = time.perf_counter()
-        model.learn(eval_every, reset_num_timesteps=False)
+        learn(model, eval_every)
         progress["train_s"] += time.perf_counter() - start
         metrics = evaluate(model, task, reward, arm)
         progress["curve"].append([model.num_timesteps, metrics[BUILTIN[task].main_metric]])

@@ -58,10 +58,15 @@ def cpu_name() -> str:
     return "unknown"
 
 
-def defaults_for(model: str, overrides: dict[str, Any]) -> dict[str, Any]:
-    from sweeper.trial import ppo_defaults
+def defaults_for(model: str, overrides: dict[str, Any], options: dict[str, Any]) -> dict[str, Any]:
+    """The PPO defaults a line measures: the model's, `--hyperparameters` over them, and the
+    train options that are on (the model's own normalisation included; an option that is off
+    is left out, as in the lines measured before the option existed)."""
+    from sweeper.trial import normalizes_observations, ppo_defaults
 
-    return {**ppo_defaults(model), **overrides}
+    options = {"normalize_observations": normalizes_observations(model), **options}
+    on = {k: v for k, v in options.items() if v not in (None, False, "constant")}
+    return {**ppo_defaults(model), **overrides, **on}
 
 
 def study_name(model: str, task: str, budget: int, defaults: dict[str, Any]) -> str:
@@ -238,7 +243,7 @@ def main() -> None:
     STATE.mkdir(parents=True, exist_ok=True)  # the storage lives there, studied or not
     overrides = json.loads(args.hyperparameters)
     options = json.loads(args.train)
-    defaults = {**defaults_for(args.model, overrides), **options}
+    defaults = defaults_for(args.model, overrides, options)
     name = study_name(args.model, args.task, args.budget, defaults)
     ident = {"model": args.model, "task": args.task, "budget": args.budget}
     done = recorded_runs({**ident, "defaults": defaults, "cpu": cpu_name()})

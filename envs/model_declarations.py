@@ -1,7 +1,7 @@
 """The built-in arm models, declared once: name, loader, effort coefficients, PPO changes.
 
 `envs.models.load_model` builds a model from its loader; `sweeper.spec` checks model names
-against `MODELS`; `sweeper.trial.ppo_defaults` reads each model's PPO changes. This module
+against `MODELS`; `sweeper.trial` reads each model's PPO changes. This module
 imports no MuJoCo (the loaders are imported when a model is first built; it lies outside
 `envs.models`, whose imports include MuJoCo), so the spec can read it cheaply, as it reads the
 tasks' declarations.
@@ -24,13 +24,16 @@ if TYPE_CHECKING:
 class ModelDeclaration:
     """A built-in model's facts: its name, the 'module:function' that builds it, the effort
     coefficients calibrated for it (None: the authors' MoBL values), the changes it needs to
-    the PPO defaults (a sweep's `train.hyperparameters` override both) and a one-line doc."""
+    the PPO defaults (a sweep's `train.hyperparameters` override both), whether PPO
+    standardises its observations by default (a sweep's `train.normalize_observations`
+    overrides it) and a one-line doc."""
 
     name: str
     loader: str
     effort: EffortCoefficients | None
     ppo: Mapping[str, Any] = field(default_factory=dict, hash=False)
     doc: str = ""
+    normalize_observations: bool = False
 
     def load(self) -> ArmModel:
         module, _, function = self.loader.partition(":")

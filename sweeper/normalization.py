@@ -6,8 +6,8 @@ running mean and variance of the observations the policy was trained on. They ar
 the policy, so they are saved and loaded with it (checkpoints, the final model, evaluations,
 videos) and no wrapper has to travel with a model. `NormalizerUpdate`, a training callback,
 changes them only between rollouts: it keeps a rollout's observations when the rollout ends and
-folds them in when the next one starts, so that PPO's update of a rollout uses the
-normalisation its actions were sampled under.
+folds them in when the next one starts (or the training ends), so that PPO's update of a
+rollout uses the normalisation its actions were sampled under.
 
 Return normalisation divides each training reward by the running standard deviation of the
 discounted return (SB3's `VecNormalize`, rewards only). It changes what the policy learns from,
@@ -68,14 +68,20 @@ class NormalizerUpdate(BaseCallback):
     def _on_training_start(self) -> None:
         self.pending: np.ndarray | None = None
 
-    def _on_rollout_start(self) -> None:
+    def _fold_pending(self) -> None:
         if self.pending is not None:
             for normalizer in normalizers(self.model.policy):
                 normalizer.update(self.pending)
             self.pending = None
 
+    def _on_rollout_start(self) -> None:
+        self._fold_pending()
+
     def _on_rollout_end(self) -> None:
         self.pending = self.model.rollout_buffer.observations.copy()
+
+    def _on_training_end(self) -> None:  # the last rollout's update is done: fold it in too
+        self._fold_pending()
 
     def _on_step(self) -> bool:
         return True

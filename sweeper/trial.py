@@ -68,6 +68,12 @@ def ppo_defaults(model: Any) -> dict[str, Any]:
     return {**PPO_DEFAULTS, **(declared.ppo if declared else {})}
 
 
+def normalizes_observations(model: Any) -> bool:
+    """Whether PPO standardises a model's observations by default (a built-in's declaration)."""
+    declared = MODELS.get(model) if isinstance(model, str) else None
+    return bool(declared and declared.normalize_observations)
+
+
 class LinearDecay:
     """A learning rate falling linearly from `initial` to 0 over the training (SB3 calls it with
     the share of the budget still to train; a resumed trial continues the same line)."""
@@ -79,24 +85,46 @@ class LinearDecay:
         return self.initial * progress_remaining
 
 
+def with_normalizer(kwargs: dict[str, Any]) -> dict[str, Any]:
+    """PPO's keyword arguments with the observation normaliser as the policy's features
+    extractor."""
+    policy = {**kwargs.get("policy_kwargs", {}), "features_extractor_class": ObservationNormalizer}
+    return {**kwargs, "policy_kwargs": policy}
+
+
 def algorithm_kwargs(spec: SweepSpec) -> dict[str, Any]:
     """The algorithm's keyword arguments for a spec: PPO's defaults for the model, the spec's
     hyperparameters over them, the learning rate's schedule (`train.learning_rate_schedule`)
     and the observation normaliser as the policy's features extractor with
-    `train.normalize_observations`."""
-    kwargs = ppo_defaults(spec.model) if spec.train.algorithm == "PPO" else {}
+    `train.normalize_observations` (unset: the model's default)."""
+    ppo = spec.train.algorithm == "PPO"
+    kwargs = ppo_defaults(spec.model) if ppo else {}
     kwargs = {**kwargs, **spec.train.hyperparameters}
     if spec.train.learning_rate_schedule == "linear":
         algorithm = ALGORITHMS[spec.train.algorithm]
         default = inspect.signature(algorithm).parameters["learning_rate"].default
         kwargs["learning_rate"] = LinearDecay(float(kwargs.get("learning_rate", default)))
-    if spec.train.normalize_observations:
-        policy = {
-            **kwargs.get("policy_kwargs", {}),
-            "features_extractor_class": ObservationNormalizer,
-        }
-        kwargs["policy_kwargs"] = policy
+    normalize = spec.train.normalize_observations
+    if normalize or (normalize is None and ppo and normalizes_observations(spec.model)):
+        kwargs = with_normalizer(kwargs)
     return kwargs
+
+
+def default_ppo(model: Any, venv: VecEnv, seed: int) -> PPO:
+    """PPO with a model's defaults (its normalisation included) and no log files, for the
+    benchmarks and tests that train without a sweep; train it with `learn`."""
+    kwargs = ppo_defaults(model)
+    if normalizes_observations(model):
+        kwargs = with_normalizer(kwargs)
+    return without_log_files(PPO("MlpPolicy", venv, seed=seed, verbose=0, **kwargs))
+
+
+def learn(model: Any, steps: int, callback: BaseCallback | None = None, **kwargs: Any) -> None:
+    """Train `steps` more steps, continuing the model's step count, with the normaliser's
+    updates when its policy has one."""
+    if normalizers(model.policy):
+        callback = CallbackList([c for c in (callback, NormalizerUpdate()) if c is not None])
+    model.learn(steps, callback=callback, reset_num_timesteps=False, **kwargs)
 
 
 CHECKPOINT = "checkpoint.zip"
@@ -377,15 +405,7 @@ class TrialRunner:
         remaining = self.spec.train.total_timesteps - self.start_steps
         try:
             if remaining > 0 and not self.reached_stop_at():
-                callback: BaseCallback = TrialCallback(self)
-                if normalizers(model.policy):
-                    callback = CallbackList([callback, NormalizerUpdate()])
-                model.learn(
-                    remaining,
-                    callback=callback,
-                    reset_num_timesteps=False,
-                    tb_log_name="train",
-                )
+                learn(model, remaining, TrialCallback(self), tb_log_name="train")
         except ValueError as exc:  # torch distributions reject NaN parameters
             if "nan" in str(exc).lower():
                 raise TrialFailed(f"training diverged: NaN in the policy ({exc})") from exc

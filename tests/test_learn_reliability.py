@@ -43,7 +43,7 @@ def test_a_line_replaces_only_the_same_model_task_budget_defaults_and_cpu(tmp_pa
 def test_a_later_session_trains_only_the_seeds_the_results_do_not_hold(tmp_path, monkeypatch):
     monkeypatch.setattr(reliability, "RESULTS", tmp_path / "lines.json")
     monkeypatch.setattr(reliability, "RUNS", tmp_path / "runs.json")
-    defaults = reliability.defaults_for("arm", {})
+    defaults = reliability.defaults_for("arm", {}, {})
     line = {"model": "arm", "task": "pointing", "budget": 1000, "defaults": defaults}
     done = [run(0, [[1000, 0.95]]), run(1, [[1000, 0.1]])]
     other_cpu = {**line, "cpu": "another CPU", "runs": [run(2, [[1000, 1.0]])]}
@@ -71,3 +71,20 @@ def test_a_later_session_trains_only_the_seeds_the_results_do_not_hold(tmp_path,
     monkeypatch.setattr("sys.argv", [*argv, "--seeds", "8", "--need", "8"])
     reliability.main()
     assert len(submitted) == 2  # out of reach already: nothing trained
+
+
+def test_a_line_names_the_options_that_are_on_the_models_own_normalisation_included(
+    monkeypatch,
+):
+    import dataclasses
+
+    from envs.model_declarations import MODELS
+
+    plain = reliability.defaults_for("arm", {}, {})
+    normalised = reliability.defaults_for("arm", {}, {"normalize_observations": True})
+    assert "normalize_observations" not in plain and normalised["normalize_observations"]
+    declared = dataclasses.replace(MODELS["arm"], normalize_observations=True)
+    monkeypatch.setitem(MODELS, "arm", declared)
+    assert reliability.defaults_for("arm", {}, {}) == normalised
+    # the model's normalisation switched off: the line of the defaults before it, continued
+    assert reliability.defaults_for("arm", {}, {"normalize_observations": False}) == plain

@@ -2,13 +2,12 @@
 
 import pytest
 import torch
-from stable_baselines3 import PPO
 
 import envs
 from envs.evaluation import evaluate
 from envs.rewards import RewardConfig
 from envs.vector import BatchedVecEnv
-from sweeper.trial import PPO_DEFAULTS, without_log_files
+from sweeper.trial import default_ppo, learn
 
 BUDGET = 1_500_000
 TARGET = 0.8
@@ -25,10 +24,10 @@ def test_ppo_learns_pointing_within_budget():
     venv = BatchedVecEnv(
         "pointing", 16, reward=RewardConfig(bonus_weight=8, distance_weight=1), seed=0
     )
-    model = without_log_files(PPO("MlpPolicy", venv, seed=0, verbose=0, **PPO_DEFAULTS))
+    model = default_ppo("arm", venv, seed=0)
     history = []
     while model.num_timesteps < BUDGET:
-        model.learn(100_000, reset_num_timesteps=False)
+        learn(model, 100_000)
         history.append((model.num_timesteps, success_rate(model)))
         if history[-1][1] >= TARGET:
             break

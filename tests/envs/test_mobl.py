@@ -8,14 +8,13 @@ import mujoco
 import numpy as np
 import pytest
 import torch
-from stable_baselines3 import PPO
 
 import envs
 from envs.evaluation import evaluate
 from envs.models import load_model
 from envs.rewards import RewardConfig
 from envs.vector import BatchedVecEnv
-from sweeper.trial import ppo_defaults, without_log_files
+from sweeper.trial import default_ppo, learn
 
 pytestmark = pytest.mark.usefixtures("mobl26_available")
 
@@ -105,8 +104,7 @@ def improves_pointing_on_mobl26(seed: int) -> tuple[bool, str]:
     torch.set_num_threads(1)
     reward = RewardConfig(bonus_weight=8, distance_weight=1)
     venv = BatchedVecEnv("pointing", 16, model="mobl26", reward=reward, seed=seed)
-    algo = PPO("MlpPolicy", venv, seed=seed, verbose=0, **ppo_defaults("mobl26"))
-    model = without_log_files(algo)
+    model = default_ppo("mobl26", venv, seed)
 
     def mean_distance():
         env = envs.make("pointing", model="mobl26", reward=reward)
@@ -114,7 +112,7 @@ def improves_pointing_on_mobl26(seed: int) -> tuple[bool, str]:
 
     before = mean_distance()
     for _ in range(IMPROVE_STEPS // IMPROVE_CHECK_EVERY):
-        model.learn(IMPROVE_CHECK_EVERY, reset_num_timesteps=False)
+        learn(model, IMPROVE_CHECK_EVERY)
         after = mean_distance()
         if after < IMPROVE_BOUND * before:
             break

@@ -48,7 +48,36 @@ def test_a_trial_learns_the_statistics_and_its_saved_policy_keeps_them(tmp_path)
     assert model.lr_schedule(1.0) == 3e-4 and model.lr_schedule(0.5) == 1.5e-4  # saved with it
     policy = model.policy
     (normalizer,) = normalizers(policy)  # one, shared by actor and critic
-    # rollouts of 4 envs x 128 steps, each folded in before the next is collected: all but the
-    # last one
-    assert normalizer.count.item() == 2048 - 4 * 128
+    # rollouts of 4 envs x 128 steps, each folded in once its update is done: all of them
+    assert normalizer.count.item() == 2048
     assert normalizer.mean.abs().sum() > 0 and not torch.allclose(normalizer.var, torch.ones(1))
+
+
+def test_a_model_declared_to_normalise_gets_the_normaliser_unless_the_sweep_says_no(
+    tmp_path, monkeypatch
+):
+    import dataclasses
+
+    from envs.model_declarations import MODELS
+    from envs.rewards import RewardConfig
+    from envs.vector import BatchedVecEnv
+    from sweeper.trial import algorithm_kwargs, default_ppo, learn
+
+    def extractor(spec):
+        return algorithm_kwargs(spec).get("policy_kwargs", {}).get("features_extractor_class")
+
+    spec = load_spec(write_spec(tmp_path))  # the compact arm, normalisation unset
+    assert spec.model == "arm" and extractor(spec) is None
+    declared = dataclasses.replace(MODELS["arm"], normalize_observations=True)
+    monkeypatch.setitem(MODELS, "arm", declared)
+    assert extractor(spec) is ObservationNormalizer
+    off = spec.model_copy(
+        update={"train": spec.train.model_copy(update={"normalize_observations": False})}
+    )
+    assert extractor(off) is None
+    # the benchmarks' path: the model's PPO with the normaliser, updated by `learn`
+    venv = BatchedVecEnv("pointing", 2, model="arm", reward=RewardConfig(), seed=0)
+    model = default_ppo("arm", venv, seed=0)
+    learn(model, 1024)
+    (normalizer,) = normalizers(model.policy)
+    assert model.num_timesteps == 1024 and normalizer.count.item() == 1024
