@@ -59,7 +59,8 @@ class TrainSpec(Strict):
     checkpoint_every: int = Field(100_000, gt=0)
     # end training early once an evaluation's objective reaches this value (steps to a target)
     stop_at: float | None = None
-    # standardise observations by running statistics kept in the policy (PPO only; unset: off)
+    # standardise observations by running statistics kept in the policy (PPO only; unset: the
+    # model's default, `sweeper.trial.normalizes_observations`)
     normalize_observations: bool | None = None
     # scale training rewards by the running std of discounted returns (unset: off)
     normalize_returns: bool | None = None
