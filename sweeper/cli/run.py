@@ -67,6 +67,30 @@ def validate(file: str) -> None:
         console.print(f"{k:12} {v}", highlight=False)
     coefficients = effort_coefficients(spec.model)
     console.print(f"{'effort c_i':12} {coefficients}", highlight=False, soft_wrap=True)
+    console.print(f"{'training':12} {training_settings(spec)}", highlight=False, soft_wrap=True)
+
+
+def training_settings(spec: Any) -> str:
+    """The algorithm and the keyword arguments its trials will get (the model's defaults with
+    the sweep's hyperparameters and train options over them), as validate shows them."""
+    from sweeper.trial import LinearDecay, algorithm_kwargs
+
+    kwargs = algorithm_kwargs(spec)
+    policy = dict(kwargs.pop("policy_kwargs", {}))
+    normalised = policy.pop("features_extractor_class", None) is not None
+    lr = kwargs.get("learning_rate")
+    if isinstance(lr, LinearDecay):
+        kwargs["learning_rate"] = f"{lr.initial:g} falling linearly to 0"
+    shown = ", ".join(f"{k}={v}" for k, v in {**kwargs, **policy}.items())
+    extra = [
+        text
+        for on, text in (
+            (normalised, "observations normalised"),
+            (spec.train.normalize_returns, "returns normalised"),
+        )
+        if on
+    ]
+    return "; ".join([f"{spec.train.algorithm} {shown}".rstrip(), *extra])
 
 
 def effort_coefficients(model: Any) -> str:

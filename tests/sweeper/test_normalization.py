@@ -71,6 +71,9 @@ def test_a_model_declared_to_normalise_gets_the_normaliser_unless_the_sweep_says
     declared = dataclasses.replace(MODELS["arm"], normalize_observations=True)
     monkeypatch.setitem(MODELS, "arm", declared)
     assert extractor(spec) is ObservationNormalizer
+    from sweeper.cli.run import training_settings  # what `sweeper validate` shows
+
+    assert training_settings(spec).endswith("; observations normalised")
     off = spec.model_copy(
         update={"train": spec.train.model_copy(update={"normalize_observations": False})}
     )
