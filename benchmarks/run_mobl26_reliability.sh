@@ -18,15 +18,15 @@ run() { "$PY" benchmarks/learn_reliability.py --model mobl26 --seeds 8 --state "
 # candidates first: each stops once 7 of 8 is out of reach. Two failures to fix: seeds that
 # never take off (today's defaults, both CPUs) and seeds that stall below 90%, reached small
 # targets not held (target_kl 0.02, normalisation, normalisation + linear lr decay: 0 of 2 on
-# the AMD VM). Normalisation made every seed take off; with a lower learning rate the first
-# two seeds reached 90% (AMD VM), so it goes on to choice reaction
+# the AMD VM). Normalisation made every seed take off; with lr 1e-4 4 of 6 reached 90% (AMD VM)
+# and the two others were close (0.86, 0.88 at 1.5M): a learning rate between 1e-4 (slow) and
+# 3e-4 (stalls) next
 NORM='{"normalize_observations": true}'
-LR_1E4='{"learning_rate": 0.0001}'
-run pointing --need 7 --train "$NORM" --hyperparameters "$LR_1E4"
-run choice_reaction --need 7 --train "$NORM" --hyperparameters "$LR_1E4"
+LR_2E4='{"learning_rate": 0.0002}'
+run pointing --need 7 --train "$NORM" --hyperparameters "$LR_2E4"
+run choice_reaction --need 7 --train "$NORM" --hyperparameters "$LR_2E4"
 # today's defaults (on a CPU kind whose line is complete, nothing is trained)
 run choice_reaction
 run pointing
-run pointing --need 7 --train '{"normalize_observations": true, "learning_rate_schedule": "linear"}'
+run pointing --need 7 --train "$NORM" --hyperparameters '{"learning_rate": 0.0001}'
 run pointing --need 7 --train '{"learning_rate_schedule": "linear"}'
-run pointing --need 7 --train '{"learning_rate_schedule": "linear"}' --hyperparameters '{"target_kl": 0.03}'
