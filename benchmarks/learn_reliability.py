@@ -13,7 +13,8 @@ continues the study where a crash left it and never trains a finished seed again
 in the committed results for the same model, task, budget, defaults and CPU are not trained
 again (a later session, on a new machine without this one's study, trains only the seeds still
 missing). `--need K` stops the run once more than N - K seeds have missed the target (K of N
-can no longer reach it: a candidate that has failed trains no further). `--collect` only writes
+can no longer reach it: a candidate that has failed trains no further) and exits with status 1
+(a queue goes on to the candidate's next task only where it held). `--collect` only writes
 the results of the seeds finished so far (while the study runs elsewhere). Each trial evaluates
 every 100k steps (5 episodes, as the paper) and stops at 90% success (`train.stop_at`).
 
@@ -268,13 +269,15 @@ def main() -> None:
     )
     if args.json:
         print(json.dumps(line))
-        return
-    for r in runs:
-        print(f"seed {r['seed']}: steps to 90% {r['steps_to_90']}, curve {r['curve']}")
-    print(
-        f"{args.model} {args.task}: {line['share']:.0%} of {len(runs)} seeds reach 90% within "
-        f"{args.budget} steps, median {line['median_steps_to_90']}"
-    )
+    else:
+        for r in runs:
+            print(f"seed {r['seed']}: steps to 90% {r['steps_to_90']}, curve {r['curve']}")
+        print(
+            f"{args.model} {args.task}: {line['share']:.0%} of {len(runs)} seeds reach 90% "
+            f"within {args.budget} steps, median {line['median_steps_to_90']}"
+        )
+    if failed():  # a queue runs a candidate's next task only where this one held
+        sys.exit(f"--need {args.need} of {args.seeds} is out of reach")
 
 
 if __name__ == "__main__":

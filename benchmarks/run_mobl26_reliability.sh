@@ -15,18 +15,20 @@ run() { "$PY" benchmarks/learn_reliability.py --model mobl26 --seeds 8 --state "
 # 0.02 (1 of 2, slower learning) and observation normalisation (0 of 2: much larger updates,
 # stalled at 0.72-0.88), both stopped once 7 of 8 was out of reach. Seeds already in the
 # committed results (same defaults and CPU) are not trained again.
-# candidates first: each stops once 7 of 8 is out of reach. Two failures to fix: seeds that
-# never take off (today's defaults, both CPUs) and seeds that stall below 90%, reached small
-# targets not held (target_kl 0.02, normalisation, normalisation + linear lr decay: 0 of 2 on
-# the AMD VM). Normalisation made every seed take off; with lr 1e-4 4 of 6 reached 90% (AMD VM)
-# and the two others were close (0.86, 0.88 at 1.5M): a learning rate between 1e-4 (slow) and
-# 3e-4 (stalls) next
+# candidates first: each stops once 7 of 8 is out of reach (learn_reliability exits 1) and goes on
+# to choice reaction only where pointing held. Two failures to fix: seeds that never take off
+# (today's defaults, both CPUs) and seeds that stall below 90%, reached small targets not held
+# (target_kl 0.02, normalisation, normalisation + linear lr decay: 0 of 2 on the AMD VM).
+# Normalisation made every seed take off; with lr 1e-4 4 of 6 reached 90% (AMD VM) and the two
+# others were close (0.86, 0.88 at 1.5M); lr 2e-4 in between (3e-4 stalls). The seeds that miss
+# hold small targets too rarely while exploring with std 0.33: less initial noise next
 NORM='{"normalize_observations": true}'
-LR_2E4='{"learning_rate": 0.0002}'
-run pointing --need 7 --train "$NORM" --hyperparameters "$LR_2E4"
-run choice_reaction --need 7 --train "$NORM" --hyperparameters "$LR_2E4"
+run pointing --need 7 --train "$NORM" --hyperparameters '{"learning_rate": 0.0002}' &&
+    run choice_reaction --need 7 --train "$NORM" --hyperparameters '{"learning_rate": 0.0002}'
+LOW_NOISE='{"learning_rate": 0.0001, "policy_kwargs": {"net_arch": [128, 128], "log_std_init": -1.5}}'
+run pointing --need 7 --train "$NORM" --hyperparameters "$LOW_NOISE" &&
+    run choice_reaction --need 7 --train "$NORM" --hyperparameters "$LOW_NOISE"
 # today's defaults (on a CPU kind whose line is complete, nothing is trained)
 run choice_reaction
 run pointing
 run pointing --need 7 --train "$NORM" --hyperparameters '{"learning_rate": 0.0001}'
-run pointing --need 7 --train '{"learning_rate_schedule": "linear"}'

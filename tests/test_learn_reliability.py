@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+import pytest
+
 from tests.helpers.benchmark_module import benchmark_module
 
 reliability = benchmark_module("learn_reliability")
@@ -69,7 +71,8 @@ def test_a_later_session_trains_only_the_seeds_the_results_do_not_hold(tmp_path,
     reliability.main()
     assert submitted[-1] == [2, 3, 4, 5, 6, 7]
     monkeypatch.setattr("sys.argv", [*argv, "--seeds", "8", "--need", "8"])
-    reliability.main()
+    with pytest.raises(SystemExit, match="--need 8 of 8 is out of reach"):  # a failed status
+        reliability.main()
     assert len(submitted) == 2  # out of reach already: nothing trained
 
 
