@@ -82,15 +82,12 @@ def training_settings(spec: Any) -> str:
     if isinstance(lr, LinearDecay):
         kwargs["learning_rate"] = f"{lr.initial:g} falling linearly to 0"
     shown = ", ".join(f"{k}={v}" for k, v in {**kwargs, **policy}.items())
-    extra = [
-        text
-        for on, text in (
-            (normalised, "observations normalised"),
-            (spec.train.normalize_returns, "returns normalised"),
-        )
-        if on
-    ]
-    return "; ".join([f"{spec.train.algorithm} {shown}".rstrip(), *extra])
+    parts = [f"{spec.train.algorithm} {shown}".rstrip()]
+    if normalised:
+        parts.append("observations normalised")
+    if spec.train.normalize_returns:
+        parts.append("returns normalised")
+    return "; ".join(parts)
 
 
 def effort_coefficients(model: Any) -> str:
