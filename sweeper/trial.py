@@ -29,7 +29,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 import envs
 from envs.errors import PhysicsError
 from envs.evaluation import evaluate
-from envs.model_declarations import MODELS
+from envs.model_declarations import MODELS, ModelDeclaration
 from envs.rewards import RewardConfig
 from envs.tasks.declarations import env_class
 from envs.tasks.env import HCIEnv
@@ -62,15 +62,20 @@ def without_log_files(model: Any) -> Any:
     return model
 
 
+def declaration(model: Any) -> ModelDeclaration | None:
+    """A built-in model's declaration; None for a user's model."""
+    return MODELS.get(model) if isinstance(model, str) else None
+
+
 def ppo_defaults(model: Any) -> dict[str, Any]:
     """PPO's default hyperparameters for a model (a built-in name, or anything else)."""
-    declared = MODELS.get(model) if isinstance(model, str) else None
+    declared = declaration(model)
     return {**PPO_DEFAULTS, **(declared.ppo if declared else {})}
 
 
 def normalizes_observations(model: Any) -> bool:
     """Whether PPO standardises a model's observations by default (a built-in's declaration)."""
-    declared = MODELS.get(model) if isinstance(model, str) else None
+    declared = declaration(model)
     return bool(declared and declared.normalize_observations)
 
 
