@@ -21,10 +21,9 @@ run() { "$PY" benchmarks/learn_reliability.py --model mobl26 --seeds 8 --state "
 # (target_kl 0.02, normalisation, normalisation + linear lr decay: 0 of 2 on the AMD VM).
 # Normalisation made every seed take off; with lr 1e-4 4 of 6 reached 90% (AMD VM) and the two
 # others were close (0.86, 0.88 at 1.5M); lr 2e-4 in between (3e-4 stalls). The seeds that miss
-# hold small targets too rarely while exploring with std 0.33: less initial noise next
+# hold small targets too rarely while exploring with std 0.33: less initial noise first
+# (AMD VM: lr 2e-4 went 1 of 3, kept last for other CPUs)
 NORM='{"normalize_observations": true}'
-run pointing --need 7 --train "$NORM" --hyperparameters '{"learning_rate": 0.0002}' &&
-    run choice_reaction --need 7 --train "$NORM" --hyperparameters '{"learning_rate": 0.0002}'
 LOW_NOISE='{"learning_rate": 0.0001, "policy_kwargs": {"net_arch": [128, 128], "log_std_init": -1.5}}'
 run pointing --need 7 --train "$NORM" --hyperparameters "$LOW_NOISE" &&
     run choice_reaction --need 7 --train "$NORM" --hyperparameters "$LOW_NOISE"
@@ -32,3 +31,4 @@ run pointing --need 7 --train "$NORM" --hyperparameters "$LOW_NOISE" &&
 run choice_reaction
 run pointing
 run pointing --need 7 --train "$NORM" --hyperparameters '{"learning_rate": 0.0001}'
+run pointing --need 7 --train "$NORM" --hyperparameters '{"learning_rate": 0.0002}'
