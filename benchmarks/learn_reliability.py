@@ -63,9 +63,9 @@ def defaults_for(model: str, overrides: dict[str, Any], options: dict[str, Any])
     """The PPO defaults a line measures: the model's, `--hyperparameters` over them, and the
     train options that are on (the model's own normalisation included; an option that is off
     is left out, as in the lines measured before the option existed)."""
-    from sweeper.trial import normalizes_observations, ppo_defaults
+    from sweeper.trial import declared_normalization, ppo_defaults
 
-    options = {"normalize_observations": normalizes_observations(model), **options}
+    options = {"normalize_observations": declared_normalization(model), **options}
     on = {k: v for k, v in options.items() if v not in (None, False, "constant")}
     return {**ppo_defaults(model), **overrides, **on}
 

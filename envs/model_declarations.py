@@ -12,7 +12,7 @@ from __future__ import annotations
 import importlib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Literal
 
 from envs.rewards import EffortCoefficients
 
@@ -25,15 +25,15 @@ class ModelDeclaration:
     """A built-in model's facts: its name, the 'module:function' that builds it, the effort
     coefficients calibrated for it (None: the authors' MoBL values), the changes it needs to
     the PPO defaults (a sweep's `train.hyperparameters` override both), whether PPO
-    standardises its observations by default (a sweep's `train.normalize_observations`
-    overrides it) and a one-line doc."""
+    standardises its observations by default (True, or "task": only the task's part; a sweep's
+    `train.normalize_observations` overrides it) and a one-line doc."""
 
     name: str
     loader: str
     effort: EffortCoefficients | None
     ppo: Mapping[str, Any] = field(default_factory=dict, hash=False)
     doc: str = ""
-    normalize_observations: bool = False
+    normalize_observations: bool | Literal["task"] = False
 
     def load(self) -> ArmModel:
         module, _, function = self.loader.partition(":")

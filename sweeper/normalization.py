@@ -1,5 +1,6 @@
-"""Observation normalisation kept inside the policy (`train.normalize_observations`), and
-return normalisation of the training env (`train.normalize_returns`).
+"""Observation normalisation kept inside the policy (`train.normalize_observations`: all of
+the observation, or only the task's part), and return normalisation of the training env
+(`train.normalize_returns`).
 
 `ObservationNormalizer`, the policy's features extractor, standardises each observation by the
 running mean and variance of the observations the policy was trained on. They are buffers of
@@ -30,17 +31,22 @@ EPS = 1e-8
 
 class ObservationNormalizer(BaseFeaturesExtractor):
     """(observation - mean) / std per dimension, clipped to +-CLIP; the identity until the
-    first update."""
+    first update. With `last` set, only the last `last` dimensions (the task's observation,
+    which follows the arm's proprioception) are standardised and the others pass unchanged."""
 
-    def __init__(self, observation_space: gym.spaces.Box) -> None:
+    def __init__(self, observation_space: gym.spaces.Box, last: int | None = None) -> None:
         super().__init__(observation_space, features_dim=int(np.prod(observation_space.shape)))
         self.register_buffer("mean", torch.zeros(self.features_dim))
         self.register_buffer("var", torch.ones(self.features_dim))
         self.register_buffer("count", torch.zeros((), dtype=torch.float64))
+        self.raw = self.features_dim - last if last is not None else 0  # dims passed unchanged
 
     def forward(self, observations: torch.Tensor) -> torch.Tensor:
-        standardised = (observations.flatten(1) - self.mean) / torch.sqrt(self.var + EPS)
-        return torch.clamp(standardised, -CLIP, CLIP)
+        flat = observations.flatten(1)
+        standardised = torch.clamp((flat - self.mean) / torch.sqrt(self.var + EPS), -CLIP, CLIP)
+        if self.raw:
+            return torch.cat([flat[:, : self.raw], standardised[:, self.raw :]], dim=1)
+        return standardised
 
     @torch.no_grad()
     def update(self, observations: np.ndarray) -> None:

@@ -59,14 +59,25 @@ class TrainSpec(Strict):
     checkpoint_every: int = Field(100_000, gt=0)
     # end training early once an evaluation's objective reaches this value (steps to a target)
     stop_at: float | None = None
-    # standardise observations by running statistics kept in the policy (PPO only; unset: the
-    # model's default, `sweeper.trial.normalizes_observations`)
-    normalize_observations: bool | None = None
+    # standardise observations by running statistics kept in the policy (PPO only; "task": only
+    # the task's part, not the arm's proprioception; unset: the model's default,
+    # `sweeper.trial.declared_normalization`)
+    normalize_observations: bool | Literal["task"] | None = None
     # scale training rewards by the running std of discounted returns (unset: off)
     normalize_returns: bool | None = None
     # linear: the learning rate falls from its value to 0 over total_timesteps (unset: constant)
     learning_rate_schedule: Literal["constant", "linear"] | None = None
     device: str = "cpu"
+
+    @field_validator("normalize_observations", mode="before")
+    @classmethod
+    def _normalization_kind(cls, value: Any) -> Any:
+        if value is None or isinstance(value, bool) or value == "task":
+            return value
+        raise ValueError(
+            "use true (all of the observation), \"task\" (only the task's part, not the arm's "
+            "proprioception), false, or leave it unset (the model's default)"
+        )
 
     @model_validator(mode="after")
     def _normalization(self) -> TrainSpec:

@@ -73,10 +73,16 @@ def ppo_defaults(model: Any) -> dict[str, Any]:
     return {**PPO_DEFAULTS, **(declared.ppo if declared else {})}
 
 
-def normalizes_observations(model: Any) -> bool:
-    """Whether PPO standardises a model's observations by default (a built-in's declaration)."""
+def declared_normalization(model: Any) -> bool | str:
+    """How PPO standardises a model's observations by default (a built-in's declaration):
+    False, True (all of them) or "task" (only the task's part)."""
     declared = declaration(model)
-    return bool(declared and declared.normalize_observations)
+    return declared.normalize_observations if declared else False
+
+
+def task_observation_width(task: Any) -> int:
+    """The width of a task's own observation, which follows the arm's proprioception."""
+    return sum(envs.task_class(task).task_class.task_obs_parts)
 
 
 class LinearDecay:
@@ -90,10 +96,15 @@ class LinearDecay:
         return self.initial * progress_remaining
 
 
-def with_normalizer(kwargs: dict[str, Any]) -> dict[str, Any]:
+def with_normalizer(kwargs: dict[str, Any], how: bool | str, task: Any) -> dict[str, Any]:
     """PPO's keyword arguments with the observation normaliser as the policy's features
-    extractor."""
+    extractor (`how`: True for all of the observation, "task" for the task's part; False:
+    the arguments unchanged)."""
+    if not how:
+        return kwargs
     policy = {**kwargs.get("policy_kwargs", {}), "features_extractor_class": ObservationNormalizer}
+    if how == "task":
+        policy["features_extractor_kwargs"] = {"last": task_observation_width(task)}
     return {**kwargs, "policy_kwargs": policy}
 
 
@@ -101,7 +112,7 @@ def algorithm_kwargs(spec: SweepSpec) -> dict[str, Any]:
     """The algorithm's keyword arguments for a spec: PPO's defaults for the model, the spec's
     hyperparameters over them, the learning rate's schedule (`train.learning_rate_schedule`)
     and the observation normaliser as the policy's features extractor with
-    `train.normalize_observations` (unset: the model's default)."""
+    `train.normalize_observations` (true, "task"; unset: the model's default)."""
     ppo = spec.train.algorithm == "PPO"
     kwargs = ppo_defaults(spec.model) if ppo else {}
     kwargs = {**kwargs, **spec.train.hyperparameters}
@@ -109,18 +120,16 @@ def algorithm_kwargs(spec: SweepSpec) -> dict[str, Any]:
         algorithm = ALGORITHMS[spec.train.algorithm]
         default = inspect.signature(algorithm).parameters["learning_rate"].default
         kwargs["learning_rate"] = LinearDecay(float(kwargs.get("learning_rate", default)))
-    normalize = spec.train.normalize_observations
-    if normalize or (normalize is None and ppo and normalizes_observations(spec.model)):
-        kwargs = with_normalizer(kwargs)
-    return kwargs
+    how = spec.train.normalize_observations
+    if how is None:
+        how = ppo and declared_normalization(spec.model)
+    return with_normalizer(kwargs, how, spec.task)
 
 
-def default_ppo(model: Any, venv: VecEnv, seed: int) -> PPO:
+def default_ppo(model: Any, venv: BatchedVecEnv, seed: int) -> PPO:
     """PPO with a model's defaults (its normalisation included) and no log files, for the
     benchmarks and tests that train without a sweep; train it with `learn`."""
-    kwargs = ppo_defaults(model)
-    if normalizes_observations(model):
-        kwargs = with_normalizer(kwargs)
+    kwargs = with_normalizer(ppo_defaults(model), declared_normalization(model), venv.task)
     return without_log_files(PPO("MlpPolicy", venv, seed=seed, verbose=0, **kwargs))
 
 

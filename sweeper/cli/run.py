@@ -78,13 +78,14 @@ def training_settings(spec: Any) -> str:
     kwargs = algorithm_kwargs(spec)
     policy = dict(kwargs.pop("policy_kwargs", {}))
     normalised = policy.pop("features_extractor_class", None) is not None
+    task_only = policy.pop("features_extractor_kwargs", {}).get("last") is not None
     lr = kwargs.get("learning_rate")
     if isinstance(lr, LinearDecay):
         kwargs["learning_rate"] = f"{lr.initial:g} falling linearly to 0"
     shown = ", ".join(f"{k}={v}" for k, v in {**kwargs, **policy}.items())
     parts = [f"{spec.train.algorithm} {shown}".rstrip()]
     if normalised:
-        parts.append("observations normalised")
+        parts.append("task observations normalised" if task_only else "observations normalised")
     if spec.train.normalize_returns:
         parts.append("returns normalised")
     return "; ".join(parts)

@@ -30,6 +30,17 @@ def test_running_statistics_are_those_of_all_observations_seen():
     assert normalizer(far)[0, 0].item() == CLIP
 
 
+def test_task_only_normalisation_passes_the_proprioception_unchanged():
+    normalizer = ObservationNormalizer(gym.spaces.Box(-np.inf, np.inf, (5,), np.float32), last=2)
+    rng = np.random.default_rng(0)
+    seen = rng.normal([0.1, 0.0, -0.2, 5.0, -3.0], [0.01, 0.02, 0.03, 2.0, 0.5], (500, 5))
+    normalizer.update(seen)
+    out = normalizer(torch.as_tensor(seen, dtype=torch.float32)).numpy()
+    np.testing.assert_array_equal(out[:, :3], seen[:, :3].astype(np.float32))
+    np.testing.assert_allclose(out[:, 3:].mean(0), 0, atol=1e-4)
+    np.testing.assert_allclose(out[:, 3:].std(0), 1, atol=1e-3)
+
+
 @pytest.mark.slow
 def test_a_trial_learns_the_statistics_and_its_saved_policy_keeps_them(tmp_path):
     spec = load_spec(write_spec(tmp_path, steps=2048, extra=""))
@@ -78,9 +89,19 @@ def test_a_model_declared_to_normalise_gets_the_normaliser_unless_the_sweep_says
         update={"train": spec.train.model_copy(update={"normalize_observations": False})}
     )
     assert extractor(off) is None
+    task_only = spec.model_copy(
+        update={"train": spec.train.model_copy(update={"normalize_observations": "task"})}
+    )
+    policy = algorithm_kwargs(task_only)["policy_kwargs"]
+    assert policy["features_extractor_kwargs"] == {"last": 6}  # pointing: offset, radius, 2 times
+    assert training_settings(task_only).endswith("; task observations normalised")
     # the benchmarks' path: the model's PPO with the normaliser, updated by `learn`
     venv = BatchedVecEnv("pointing", 2, model="arm", reward=RewardConfig(), seed=0)
     model = default_ppo("arm", venv, seed=0)
     learn(model, 1024)
     (normalizer,) = normalizers(model.policy)
     assert model.num_timesteps == 1024 and normalizer.count.item() == 1024
+    task_only_model = dataclasses.replace(declared, normalize_observations="task")
+    monkeypatch.setitem(MODELS, "arm", task_only_model)
+    (normalizer,) = normalizers(default_ppo("arm", venv, seed=0).policy)
+    assert normalizer.raw == venv.observation_space.shape[0] - 6  # the proprioception

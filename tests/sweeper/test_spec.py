@@ -63,6 +63,11 @@ BAD = {
         "train: normalize_observations is for PPO only (algorithm SAC)",
         "use algorithm: PPO",
     ),
+    "unknown normalisation": (
+        "train:\n  normalize_observations: tasks\n",
+        "bad.yaml:3: train.normalize_observations: use true",
+        '"task" (only the task\'s part',
+    ),
     "unknown user model key": (
         "model: {xml: m.xml, end_effector: tip, midline: 0.1}\n",
         "model: unknown key 'midline'",
