@@ -24,15 +24,16 @@ run() { "$PY" benchmarks/learn_reliability.py --model mobl26 --seeds 8 --state "
 # hold small targets too rarely while exploring with std 0.33: less initial noise first
 # (AMD VM: lr 2e-4 went 1 of 3, kept last for other CPUs)
 NORM='{"normalize_observations": true}'
+# The low-noise seeds (below) miss the same way (Intel VM seed 0: 0.8 at 1.5M, 45% of 5-8 cm
+# targets held, tremor 520): normalised joint velocities and accelerations make a high-gain policy that
+# trembles, while today's defaults hold small targets well once they take off. First: today's
+# defaults with only the task's observation (the target) standardised, for the take-off
+# (the low-noise line stopped there at 1 of 2, continued after it)
+TASK_NORM='{"normalize_observations": "task"}'
+run pointing --need 7 --train "$TASK_NORM" && run choice_reaction --need 7 --train "$TASK_NORM"
 LOW_NOISE='{"learning_rate": 0.0001, "policy_kwargs": {"net_arch": [128, 128], "log_std_init": -1.5}}'
 run pointing --need 7 --train "$NORM" --hyperparameters "$LOW_NOISE" &&
     run choice_reaction --need 7 --train "$NORM" --hyperparameters "$LOW_NOISE"
-# The low-noise seeds miss the same way (Intel VM seed 0: 0.8 at 1.5M, 45% of 5-8 cm targets
-# held, tremor 520): normalised joint velocities and accelerations make a high-gain policy that
-# trembles, while today's defaults hold small targets well once they take off. Next: today's
-# defaults with only the task's observation (the target) standardised, for the take-off
-TASK_NORM='{"normalize_observations": "task"}'
-run pointing --need 7 --train "$TASK_NORM" && run choice_reaction --need 7 --train "$TASK_NORM"
 # today's defaults (on a CPU kind whose line is complete, nothing is trained)
 run choice_reaction
 run pointing
