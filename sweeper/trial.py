@@ -27,7 +27,7 @@ from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 
 import envs
-from envs.errors import PhysicsError
+from envs.errors import EnvConfigError, PhysicsError
 from envs.evaluation import evaluate
 from envs.model_declarations import MODELS, ModelDeclaration
 from envs.rewards import RewardConfig
@@ -104,7 +104,13 @@ def with_normalizer(kwargs: dict[str, Any], how: bool | str, task: Any) -> dict[
         return kwargs
     policy = {**kwargs.get("policy_kwargs", {}), "features_extractor_class": ObservationNormalizer}
     if how == "task":
-        policy["features_extractor_kwargs"] = {"last": task_observation_width(task)}
+        width = task_observation_width(task)
+        if not width:
+            raise EnvConfigError(
+                f"train.normalize_observations: task: {task!r} declares no observation of its "
+                "own (task_obs_parts) to standardise; use true or false"
+            )
+        policy["features_extractor_kwargs"] = {"last": width}
     return {**kwargs, "policy_kwargs": policy}
 
 
