@@ -31,11 +31,11 @@ NORM='{"normalize_observations": true}'
 # (the low-noise line stopped there at 1 of 2, continued after it)
 TASK_NORM='{"normalize_observations": "task"}'
 run pointing --need 7 --train "$TASK_NORM" && run choice_reaction --need 7 --train "$TASK_NORM"
+# today's defaults beside it (on a CPU kind whose line is complete, nothing is trained)
+run choice_reaction
+run pointing
 LOW_NOISE='{"learning_rate": 0.0001, "policy_kwargs": {"net_arch": [128, 128], "log_std_init": -1.5}}'
 run pointing --need 7 --train "$NORM" --hyperparameters "$LOW_NOISE" &&
     run choice_reaction --need 7 --train "$NORM" --hyperparameters "$LOW_NOISE"
-# today's defaults (on a CPU kind whose line is complete, nothing is trained)
-run choice_reaction
-run pointing
 run pointing --need 7 --train "$NORM" --hyperparameters '{"learning_rate": 0.0001}'
 run pointing --need 7 --train "$NORM" --hyperparameters '{"learning_rate": 0.0002}'
