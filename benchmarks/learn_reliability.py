@@ -3,18 +3,20 @@
     python benchmarks/learn_reliability.py --model mobl26 --task pointing --seeds 8
         [--budget 1500000] [--hyperparameters '{"learning_rate": 1e-4}']
         [--train '{"normalize_observations": true}'] [--need K] [--json]
-        [--collect] [--state runs/reliability]
+        [--first 4,7] [--collect] [--state runs/reliability]
 
-Writes a study (exponential distance 1 + bonus 8, or 0.5 for tracking; no effort; 16 envs; the
-model's PPO defaults with `--hyperparameters` over them; `--train` adds `train` options such as
-`normalize_observations`, `normalize_returns`, `learning_rate_schedule`) in the `--state`
+Writes a study (exponential distance 1 + bonus 8, or 0.5 for tracking; no effort; the model's
+PPO defaults with `--hyperparameters` over them; 16 envs; `--train` adds `train` options such as
+`normalize_observations`, `normalize_returns`, `learning_rate_schedule`, `n_envs`) in the `--state`
 folder and runs it with `sweeper submit` (two trials at a time); the same command again
 continues the study where a crash left it and never trains a finished seed again: seeds already
 in the committed results for the same model, task, budget, defaults and CPU are not trained
 again (a later session, on a new machine without this one's study, trains only the seeds still
 missing). `--need K` stops the run once more than N - K seeds have missed the target (K of N
 can no longer reach it: a candidate that has failed trains no further) and exits with status 1
-(a queue goes on to the candidate's next task only where it held). `--collect` only writes
+(a queue goes on to the candidate's next task only where it held); `--first` trains the seeds
+that failed under other defaults first, so that a candidate that does not fix them stops early.
+`--collect` only writes
 the results of the seeds finished so far (while the study runs elsewhere). Each trial evaluates
 every 100k steps (5 episodes, as the paper) and stops at 90% success (`train.stop_at`).
 
@@ -217,6 +219,11 @@ def merge(path: Path, line: dict) -> None:
         os.replace(tmp, path)
 
 
+def training_order(seeds: int, done: dict[int, Any], first: list[int]) -> list[int]:
+    """The seeds 0..seeds-1 still to train, those in `first` before the others."""
+    return sorted(set(range(seeds)) - set(done), key=lambda seed: (seed not in first, seed))
+
+
 def main() -> None:
     global STATE
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -234,6 +241,11 @@ def main() -> None:
         help="stop once fewer than this many of the seeds can still reach 90%% (a candidate "
         "that can no longer meet the target trains no further)",
     )
+    parser.add_argument(
+        "--first",
+        default="",
+        help="seeds to train before the others, e.g. 4,7 (those that failed under other defaults)",
+    )
     parser.add_argument("--json", action="store_true")
     parser.add_argument(
         "--collect", action="store_true", help="write the seeds finished so far; train nothing"
@@ -248,7 +260,8 @@ def main() -> None:
     name = study_name(args.model, args.task, args.budget, defaults)
     ident = {"model": args.model, "task": args.task, "budget": args.budget}
     done = recorded_runs({**ident, "defaults": defaults, "cpu": cpu_name()})
-    missing = [seed for seed in range(args.seeds) if seed not in done]
+    first = [int(seed) for seed in args.first.split(",") if seed]
+    missing = training_order(args.seeds, done, first)
 
     def by_seed() -> dict[int, dict]:  # the committed seeds and the study's, the study's first
         return {**done, **{r["seed"]: r for r in collect(name)}}

@@ -31,6 +31,13 @@ NORM='{"normalize_observations": true}'
 # (the low-noise line stopped there at 1 of 2, continued after it)
 TASK_NORM='{"normalize_observations": "task"}'
 run pointing --need 7 --train "$TASK_NORM" && run choice_reaction --need 7 --train "$TASK_NORM"
+# Task-only normalisation on the AMD EPYC VM: 6 of 8; seeds 4 and 7 never took off (0.0-0.04 to
+# 1.5M), the two that never take off under today's defaults there either. They hover at the
+# targets' surfaces (the distance term's end) and never find the dwell's bonus. More samples
+# per update (32 envs: twice the rollout) first, seeds 4 and 7 first (it stops if neither learns)
+TASK_NORM_32='{"normalize_observations": "task", "n_envs": 32}'
+run pointing --need 7 --first 4,7 --train "$TASK_NORM_32" &&
+    run choice_reaction --need 7 --train "$TASK_NORM_32"
 # today's defaults beside it (on a CPU kind whose line is complete, nothing is trained)
 run choice_reaction
 run pointing

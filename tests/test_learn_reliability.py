@@ -70,10 +70,13 @@ def test_a_later_session_trains_only_the_seeds_the_results_do_not_hold(tmp_path,
     monkeypatch.setattr("sys.argv", [*argv, "--seeds", "8", "--need", "7"])
     reliability.main()
     assert submitted[-1] == [2, 3, 4, 5, 6, 7]
+    monkeypatch.setattr("sys.argv", [*argv, "--seeds", "8", "--need", "7", "--first", "7,4"])
+    reliability.main()
+    assert submitted[-1] == [4, 7, 2, 3, 5, 6]  # the seeds that failed elsewhere first
     monkeypatch.setattr("sys.argv", [*argv, "--seeds", "8", "--need", "8"])
     with pytest.raises(SystemExit, match="--need 8 of 8 is out of reach"):  # a failed status
         reliability.main()
-    assert len(submitted) == 2  # out of reach already: nothing trained
+    assert len(submitted) == 3  # out of reach already: nothing trained
 
 
 def test_a_line_names_the_options_that_are_on_the_models_own_normalisation_included(
