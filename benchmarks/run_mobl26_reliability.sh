@@ -38,6 +38,12 @@ run pointing --need 7 --train "$TASK_NORM" && run choice_reaction --need 7 --tra
 TASK_NORM_32='{"normalize_observations": "task", "n_envs": 32}'
 run pointing --need 7 --first 4,7 --train "$TASK_NORM_32" &&
     run choice_reaction --need 7 --train "$TASK_NORM_32"
+# 32 envs (AMD VM): seeds 4 and 7 took off at 300k (seed 7 0.96 at 1.0M), but seed 4 learned
+# slowly (0.72 at 1.5M) with half as many updates per step; the same rollout per update as
+# today's (32 x 128 = 4,096 steps), from twice as many episodes at once, keeps the updates
+ROLLOUT_128='{"n_steps": 128}'
+run pointing --need 7 --first 4,7 --train "$TASK_NORM_32" --hyperparameters "$ROLLOUT_128" &&
+    run choice_reaction --need 7 --train "$TASK_NORM_32" --hyperparameters "$ROLLOUT_128"
 # today's defaults beside it (on a CPU kind whose line is complete, nothing is trained)
 run choice_reaction
 run pointing
