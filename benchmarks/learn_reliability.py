@@ -6,9 +6,9 @@
         [--first 4,7] [--collect] [--state runs/reliability]
 
 Writes a study (exponential distance 1 + bonus 8, or 0.5 for tracking; no effort; the model's
-PPO defaults with `--hyperparameters` over them; 16 envs; `--train` adds `train` options such as
-`normalize_observations`, `normalize_returns`, `learning_rate_schedule`, `n_envs`) in the `--state`
-folder and runs it with `sweeper submit` (two trials at a time); the same command again
+PPO defaults with `--hyperparameters` over them; 16 envs; `--train` adds `train` options such
+as `normalize_observations`, `normalize_returns`, `learning_rate_schedule`, `n_envs`) in the
+`--state` folder and runs it with `sweeper submit` (two trials at a time); the same command again
 continues the study where a crash left it and never trains a finished seed again: seeds already
 in the committed results for the same model, task, budget, defaults and CPU are not trained
 again (a later session, on a new machine without this one's study, trains only the seeds still
@@ -16,9 +16,9 @@ missing). `--need K` stops the run once more than N - K seeds have missed the ta
 can no longer reach it: a candidate that has failed trains no further) and exits with status 1
 (a queue goes on to the candidate's next task only where it held); `--first` trains the seeds
 that failed under other defaults first, so that a candidate that does not fix them stops early.
-`--collect` only writes
-the results of the seeds finished so far (while the study runs elsewhere). Each trial evaluates
-every 100k steps (5 episodes, as the paper) and stops at 90% success (`train.stop_at`).
+`--collect` only writes the results of the seeds finished so far (while the study runs
+elsewhere). Each trial evaluates every 100k steps (5 episodes, as the paper) and stops at 90%
+success (`train.stop_at`).
 
 Per seed: the learning curve, the steps to 90% success (None: not within the budget) and the
 final diagnostics, in `benchmarks/results/learn_reliability_runs.json`. Per (model, task,
