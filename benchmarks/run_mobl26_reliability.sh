@@ -30,17 +30,16 @@ NORM='{"normalize_observations": true}'
 # defaults with only the task's observation (the target) standardised, for the take-off
 # (the low-noise line stopped there at 1 of 2, continued after it)
 TASK_NORM='{"normalize_observations": "task"}'
-run pointing --need 7 --train "$TASK_NORM" && run choice_reaction --need 7 --train "$TASK_NORM"
+# (its line runs after the baseline below, the candidate that grew from it first)
 # Task-only normalisation on the AMD EPYC VM: 6 of 8; seeds 4 and 7 never took off (0.0-0.04 to
 # 1.5M), the two that never take off under today's defaults there either. They hover at the
-# targets' surfaces (the distance term's end) and never find the dwell's bonus. More samples
-# per update (32 envs: twice the rollout) first, seeds 4 and 7 first (it stops if neither learns)
+# targets' surfaces (the distance term's end) and never find the dwell's bonus. With 32 envs
+# (twice the rollout; the line below the baseline) seeds 4 and 7 took off, but seed 4 learned
+# slowly (0.72 at 1.5M) with half as many updates per step and seed 0 never took off: 1 of 3.
+# The same rollout per update as today's (32 x 128 = 4,096 steps), from twice as many episodes
+# at once, keeps the updates (AMD VM: seeds 1, 4, 7 at 500k-700k); seeds 4 and 7 first (a
+# candidate that fixes neither stops after them)
 TASK_NORM_32='{"normalize_observations": "task", "n_envs": 32}'
-run pointing --need 7 --first 4,7 --train "$TASK_NORM_32" &&
-    run choice_reaction --need 7 --train "$TASK_NORM_32"
-# 32 envs (AMD VM): seeds 4 and 7 took off at 300k (seed 7 0.96 at 1.0M), but seed 4 learned
-# slowly (0.72 at 1.5M) with half as many updates per step; the same rollout per update as
-# today's (32 x 128 = 4,096 steps), from twice as many episodes at once, keeps the updates
 ROLLOUT_128='{"n_steps": 128}'
 run pointing --need 7 --first 4,7 --train "$TASK_NORM_32" --hyperparameters "$ROLLOUT_128" &&
     run choice_reaction --need 7 --train "$TASK_NORM_32" --hyperparameters "$ROLLOUT_128"
@@ -50,5 +49,8 @@ run pointing
 LOW_NOISE='{"learning_rate": 0.0001, "policy_kwargs": {"net_arch": [128, 128], "log_std_init": -1.5}}'
 run pointing --need 7 --train "$NORM" --hyperparameters "$LOW_NOISE" &&
     run choice_reaction --need 7 --train "$NORM" --hyperparameters "$LOW_NOISE"
+run pointing --need 7 --train "$TASK_NORM" && run choice_reaction --need 7 --train "$TASK_NORM"
+run pointing --need 7 --first 4,7 --train "$TASK_NORM_32" &&
+    run choice_reaction --need 7 --train "$TASK_NORM_32"
 run pointing --need 7 --train "$NORM" --hyperparameters '{"learning_rate": 0.0001}'
 run pointing --need 7 --train "$NORM" --hyperparameters '{"learning_rate": 0.0002}'
