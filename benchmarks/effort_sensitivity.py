@@ -53,6 +53,7 @@ def run_one(model: str, task: str, effort: str, weight: float, seed: int, steps:
 
     import envs
     from envs.evaluation import evaluate
+    from envs.model_declarations import declared_n_envs
     from envs.rewards import RewardConfig
     from envs.vector import BatchedVecEnv
     from sweeper.trial import default_ppo, learn, without_log_files
@@ -64,7 +65,9 @@ def run_one(model: str, task: str, effort: str, weight: float, seed: int, steps:
     env = envs.make(task, model=model, reward=reward)
     c = env.unwrapped.sim.effort.coefficients
     coefficients = {n: getattr(c, n) for n in COEFFICIENTS[effort]}
-    venv = BatchedVecEnv(task, 16, model=model, reward=reward, seed=seed * 1000)
+    venv = BatchedVecEnv(
+        task, declared_n_envs(model), model=model, reward=reward, seed=seed * 1000
+    )
     run = {
         "model": model,
         "task": task,

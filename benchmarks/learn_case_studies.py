@@ -4,7 +4,7 @@
         [--tasks typing,remote_control] [--rewards distance+bonus,distance,bonus,...]
         [--seeds N | --seed K ...] [--budget STEPS] [--remote-budget STEPS]
 
-Typing: PPO (16 batched envs, the model's defaults from `sweeper.trial.default_ppo`) trains
+Typing: PPO (the model's batched envs and defaults from `sweeper.trial.default_ppo`) trains
 the right hand on its half of the keyboard with the paper's reward (exponential distance w=1 +
 bonus w=30), practising 5 keys in a row per episode (going on after a mistake or time-out,
 resting up to 1 s between keys) on a keyboard shifted by up to 3 cm; every `--eval-every` steps
@@ -72,7 +72,6 @@ STOP_AT_MISTAKE = False
 # does while the other one types (keys after the other hand's key: 91 instead of 123 of 968
 # mistyped at 2M steps)
 REST_BETWEEN_KEYS = 1.0
-N_ENVS = 16
 ROOT = Path(__file__).resolve().parent
 STATE = ROOT.parent / "runs" / "bench"
 BUDGET = {"typing": {"arm": 2_000_000, "mobl26": 3_000_000}, "remote_control": 5_000_000}
@@ -84,12 +83,13 @@ def results_path(model: str) -> Path:
 
 
 def training_chunks(budget: int, eval_every: int, arm: str = "arm") -> list[int]:
-    """Steps to train before each evaluation: whole PPO rollouts (16 envs x n_steps), about
+    """Steps to train before each evaluation: whole PPO rollouts (n_envs x n_steps), about
     `eval_every` each, the last ending at the last whole rollout within the budget (250,000
     and 2M: evaluations every 249,856 steps, the 8th at 1,998,848)."""
+    from envs.model_declarations import declared_n_envs
     from sweeper.trial import ppo_defaults
 
-    rollout = N_ENVS * ppo_defaults(arm)["n_steps"]
+    rollout = declared_n_envs(arm) * ppo_defaults(arm)["n_steps"]
     every, total = max(1, eval_every // rollout), budget // rollout
     if total < 1:
         raise SystemExit(f"--budget {budget}: at least one rollout of {rollout} steps")
@@ -149,6 +149,7 @@ def learn_typing(
 ) -> dict:
     import torch
 
+    from envs.model_declarations import declared_n_envs
     from envs.phrases import EVAL_PHRASES
     from envs.rewards import RewardConfig
     from envs.vector import BatchedVecEnv
@@ -161,7 +162,9 @@ def learn_typing(
         "stop_at_mistake": STOP_AT_MISTAKE,
         "rest_between_keys": REST_BETWEEN_KEYS,
     }
-    venv = BatchedVecEnv("typing", N_ENVS, model=arm, reward=config, seed=seed * 1000, **practice)
+    venv = BatchedVecEnv(
+        "typing", declared_n_envs(arm), model=arm, reward=config, seed=seed * 1000, **practice
+    )
 
     def evaluate(model) -> list:
         cer, typed = typing_cer(model, EVAL_PHRASES, arm=arm)
@@ -190,13 +193,19 @@ def learn_remote_control(
 
     import envs
     from envs.evaluation import evaluate as evaluate_policy
+    from envs.model_declarations import declared_n_envs
     from envs.rewards import RewardConfig
     from envs.vector import BatchedVecEnv
 
     torch.set_num_threads(1)
     config = RewardConfig(distance_kind="exponential", **reward)
     venv = BatchedVecEnv(
-        "remote_control", N_ENVS, model=arm, reward=config, seed=seed * 1000, **task_kwargs
+        "remote_control",
+        declared_n_envs(arm),
+        model=arm,
+        reward=config,
+        seed=seed * 1000,
+        **task_kwargs,
     )
     eval_env = envs.make("remote_control", model=arm, reward=config, **task_kwargs)
 

@@ -3,7 +3,7 @@
     python benchmarks/learn_core_tasks.py [--model arm|mobl26] [--tasks pointing ...]
         [--seed K | --seeds 3] [--json]
 
-Per seed: PPO (16 batched envs x 256 steps, batch 256, 10 epochs; the model's defaults from
+Per seed: PPO (the model's batched envs and defaults from
 `sweeper.trial.default_ppo`) on one core, a deterministic evaluation as in the paper (5
 episodes, fixed seed) every `--eval-every` steps. steps_to_90 / wall_s_to_90: first evaluation
 with success >= 90% (training wall time, without the evaluations); final_success: the
@@ -56,6 +56,7 @@ def run_seed(arm: str, task: str, seed: int, eval_every: int) -> dict:
     import torch
     from stable_baselines3 import PPO
 
+    from envs.model_declarations import declared_n_envs
     from envs.rewards import RewardConfig
     from envs.tasks.declarations import BUILTIN
     from envs.vector import BatchedVecEnv
@@ -65,7 +66,7 @@ def run_seed(arm: str, task: str, seed: int, eval_every: int) -> dict:
     reward = RewardConfig(
         bonus_weight=BONUS[task], distance_kind="exponential", distance_weight=1.0
     )
-    venv = BatchedVecEnv(task, 16, model=arm, reward=reward, seed=seed * 1000)
+    venv = BatchedVecEnv(task, declared_n_envs(arm), model=arm, reward=reward, seed=seed * 1000)
     state = STATE / f"{arm}_{task}_{seed}"
     if (state / "model.zip").exists():  # continue an interrupted run
         model = without_log_files(PPO.load(state / "model.zip", env=venv, device="cpu"))

@@ -6,7 +6,7 @@
         [--first 4,7] [--collect] [--state runs/reliability]
 
 Writes a study (exponential distance 1 + bonus 8, or 0.5 for tracking; no effort; the model's
-PPO defaults with `--hyperparameters` over them; 16 envs; `--train` adds `train` options such
+PPO defaults with `--hyperparameters` over them, its number of envs; `--train` adds `train` options such
 as `normalize_observations`, `normalize_returns`, `learning_rate_schedule`, `n_envs`) in the
 `--state` folder and runs it with `sweeper submit` (two trials at a time); the same command again
 continues the study where a crash left it and never trains a finished seed again: seeds already
@@ -63,12 +63,21 @@ def cpu_name() -> str:
 
 def defaults_for(model: str, overrides: dict[str, Any], options: dict[str, Any]) -> dict[str, Any]:
     """The PPO defaults a line measures: the model's, `--hyperparameters` over them, and the
-    train options that are on (the model's own normalisation included; an option that is off
-    is left out, as in the lines measured before the option existed)."""
+    train options that are on (the model's own normalisation and number of envs included; an
+    option that is off, or 16 envs, is left out, as in the lines measured before the option
+    existed)."""
+    from envs.model_declarations import declared_n_envs
     from sweeper.trial import declared_normalization, ppo_defaults
 
-    options = {"normalize_observations": declared_normalization(model), **options}
-    on = {k: v for k, v in options.items() if v not in (None, False, "constant")}
+    declared = {
+        "normalize_observations": declared_normalization(model),
+        "n_envs": declared_n_envs(model),
+    }
+    on = {
+        k: v
+        for k, v in {**declared, **options}.items()
+        if v not in (None, False, "constant") and (k, v) != ("n_envs", 16)
+    }
     return {**ppo_defaults(model), **overrides, **on}
 
 
@@ -92,7 +101,6 @@ def write_spec(
         "seeds": seeds,
         "train": {
             "total_timesteps": budget,
-            "n_envs": 16,
             "eval_every": EVAL_EVERY,
             "checkpoint_every": EVAL_EVERY,
             "stop_at": TARGET,

@@ -26,7 +26,8 @@ class ModelDeclaration:
     coefficients calibrated for it (None: the authors' MoBL values), the changes it needs to
     the PPO defaults (a sweep's `train.hyperparameters` override both), whether PPO
     standardises its observations by default (True, or "task": only the task's part; a sweep's
-    `train.normalize_observations` overrides it) and a one-line doc."""
+    `train.normalize_observations` overrides it), how many simulations PPO trains on at once by
+    default (a sweep's `train.n_envs` overrides it) and a one-line doc."""
 
     name: str
     loader: str
@@ -34,6 +35,7 @@ class ModelDeclaration:
     ppo: Mapping[str, Any] = field(default_factory=dict, hash=False)
     doc: str = ""
     normalize_observations: bool | Literal["task"] = False
+    n_envs: int = 16
 
     def load(self) -> ArmModel:
         module, _, function = self.loader.partition(":")
@@ -93,3 +95,10 @@ MODELS: dict[str, ModelDeclaration] = {
         ),
     )
 }
+
+
+def declared_n_envs(model: Any) -> int:
+    """How many simulations PPO trains a model on at once by default: a built-in's
+    declaration, 16 for a user's model (a dict)."""
+    declared = MODELS.get(model) if isinstance(model, str) else None
+    return declared.n_envs if declared else ModelDeclaration.n_envs

@@ -24,7 +24,7 @@ from pydantic import (
 )
 
 from envs.errors import EnvConfigError, nearest
-from envs.model_declarations import MODELS
+from envs.model_declarations import MODELS, declared_n_envs
 from envs.rewards import NAME_FIELDS, REWARD_FIELDS, canonical_name
 from envs.tasks.declaration import Option, TaskDeclaration
 from envs.tasks.declarations import BUILTIN, declaration, env_class
@@ -53,7 +53,7 @@ SET_BY_TRIAL = ("policy", "env", "seed", "device", "tensorboard_log", "verbose")
 class TrainSpec(Strict):
     algorithm: Literal["PPO", "SAC"] = "PPO"
     total_timesteps: int = Field(500_000, gt=0)
-    n_envs: int = Field(16, gt=0)
+    n_envs: int | None = Field(None, gt=0)  # unset: the model's default (SweepSpec fills it)
     hyperparameters: dict[str, Any] = Field(default_factory=dict)
     eval_every: int = Field(100_000, gt=0)
     checkpoint_every: int = Field(100_000, gt=0)
@@ -244,6 +244,13 @@ class SweepSpec(Strict):
         _check_hyperparameters(self.train)
         if self.exclude and self.search != "grid":
             raise ValueError(f"exclude: leaves out grid points; search {self.search} has none")
+        return self
+
+    @model_validator(mode="after")
+    def _n_envs(self) -> SweepSpec:
+        """An unset `train.n_envs` takes the model's default (16 for a user's model)."""
+        if self.train.n_envs is None:
+            self.train.n_envs = declared_n_envs(self.model)
         return self
 
     @property

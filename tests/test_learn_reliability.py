@@ -94,3 +94,18 @@ def test_a_line_names_the_options_that_are_on_the_models_own_normalisation_inclu
     assert reliability.defaults_for("arm", {}, {}) == normalised
     # the model's normalisation switched off: the line of the defaults before it, continued
     assert reliability.defaults_for("arm", {}, {"normalize_observations": False}) == plain
+
+
+def test_a_line_names_the_number_of_envs_unless_it_is_the_16_of_the_lines_before_it(
+    monkeypatch,
+):
+    import dataclasses
+
+    from envs.model_declarations import MODELS
+
+    plain = reliability.defaults_for("arm", {}, {})
+    wide = reliability.defaults_for("arm", {}, {"n_envs": 32})
+    assert "n_envs" not in plain and wide["n_envs"] == 32
+    monkeypatch.setitem(MODELS, "arm", dataclasses.replace(MODELS["arm"], n_envs=32))
+    assert reliability.defaults_for("arm", {}, {}) == wide
+    assert reliability.defaults_for("arm", {}, {"n_envs": 16}) == plain

@@ -292,7 +292,7 @@ def _serialise_sqlite(storage: optuna.storages.RDBStorage) -> None:
 
 def _may_open_on_retry(exc: BaseException) -> bool:
     """Two processes creating a fresh database race on its schema, or the connection dropped
-    while checking it."""
+    while creating or reading it."""
     return any(m in str(exc) for m in SCHEMA_RACE) or transient(exc)
 
 
@@ -307,27 +307,25 @@ def open_storage(url: str) -> RetryingStorage:
         kwargs = {"pool_pre_ping": True}
         if url.startswith("postgresql"):
             kwargs["connect_args"] = {"application_name": APPLICATION_NAME}
+    opening = tenacity.Retrying(
+        retry=tenacity.retry_if_exception(_may_open_on_retry),
+        stop=tenacity.stop_after_attempt(OPEN_ATTEMPTS),
+        wait=tenacity.wait_incrementing(start=0.2, increment=0.2),
+        reraise=True,
+    )
     try:
-        rdb = tenacity.Retrying(
-            retry=tenacity.retry_if_exception(_may_open_on_retry),
-            stop=tenacity.stop_after_attempt(OPEN_ATTEMPTS),
-            wait=tenacity.wait_incrementing(start=0.2, increment=0.2),
-            reraise=True,
-        )(optuna.storages.RDBStorage, url, engine_kwargs=kwargs)
+        rdb = opening(optuna.storages.RDBStorage, url, engine_kwargs=kwargs)
+        version = opening(rdb.get_current_version)
     except Exception as exc:
         raise StoreError(describe_failure(url, exc)) from None
-    check_schema(url, rdb)
+    check_schema(url, version)
     if url.startswith("sqlite"):
         _serialise_sqlite(rdb)
     return RetryingStorage(rdb)
 
 
-def check_schema(url: str, rdb: optuna.storages.RDBStorage) -> None:
+def check_schema(url: str, version: str) -> None:
     """Refuse a storage whose Optuna schema revision this sweeper's SQL does not know."""
-    try:
-        version = rdb.get_current_version()
-    except Exception as exc:
-        raise StoreError(describe_failure(url, exc)) from None
     if version not in KNOWN_SCHEMAS:
         raise StoreError(
             f"{redact(url)}: Optuna schema {version!r} is not one the sweeper's SQL "

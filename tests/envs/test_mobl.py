@@ -11,6 +11,7 @@ import torch
 
 import envs
 from envs.evaluation import evaluate
+from envs.model_declarations import declared_n_envs
 from envs.models import load_model
 from envs.rewards import RewardConfig
 from envs.vector import BatchedVecEnv
@@ -103,7 +104,9 @@ def improves_pointing_on_mobl26(seed: int) -> tuple[bool, str]:
     targets within IMPROVE_STEPS, and what it measured."""
     torch.set_num_threads(1)
     reward = RewardConfig(bonus_weight=8, distance_weight=1)
-    venv = BatchedVecEnv("pointing", 16, model="mobl26", reward=reward, seed=seed)
+    venv = BatchedVecEnv(
+        "pointing", declared_n_envs("mobl26"), model="mobl26", reward=reward, seed=seed
+    )
     model = default_ppo("mobl26", venv, seed)
 
     def mean_distance():

@@ -108,6 +108,17 @@ def test_defaults_follow_the_paper():
     assert parse_spec({"study": "x", "seeds": 3}).seeds == [0, 1, 2]
 
 
+def test_an_unset_number_of_envs_is_the_models_own(monkeypatch):
+    from envs.model_declarations import MODELS
+
+    assert parse_spec({"study": "x"}).train.n_envs == 16
+    monkeypatch.setitem(MODELS, "arm", dataclasses.replace(MODELS["arm"], n_envs=32))
+    assert parse_spec({"study": "x"}).train.n_envs == 32
+    assert parse_spec({"study": "x", "train": {"n_envs": 4}}).train.n_envs == 4
+    user = {"xml": "arm.xml", "end_effector": "tip"}
+    assert parse_spec({"study": "x", "model": user}).train.n_envs == 16
+
+
 def test_random_search_needs_budget():
     spec = parse_spec(
         {"study": "x", "search": "tpe", "reward": {"bonus_weight": {"loguniform": [1, 50]}}}
