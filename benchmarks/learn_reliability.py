@@ -6,8 +6,9 @@
         [--first 4,7] [--collect] [--state runs/reliability]
 
 Writes a study (exponential distance 1 + bonus 8, or 0.5 for tracking; no effort; the model's
-PPO defaults with `--hyperparameters` over them, its number of envs; `--train` adds `train` options such
-as `normalize_observations`, `normalize_returns`, `learning_rate_schedule`, `n_envs`) in the
+PPO defaults with `--hyperparameters` over them, its number of envs; `--train` adds `train`
+options such as `normalize_observations`, `normalize_returns`, `learning_rate_schedule`,
+`n_envs`) in the
 `--state` folder and runs it with `sweeper submit` (two trials at a time); the same command again
 continues the study where a crash left it and never trains a finished seed again: seeds already
 in the committed results for the same model, task, budget, defaults and CPU are not trained
