@@ -83,7 +83,7 @@ def training_settings(spec: Any) -> str:
     if isinstance(lr, LinearDecay):
         kwargs["learning_rate"] = f"{lr.initial:g} falling linearly to 0"
     shown = ", ".join(f"{k}={v}" for k, v in {**kwargs, **policy}.items())
-    parts = [f"{spec.train.algorithm} {shown}".rstrip()]
+    parts = [f"{spec.train.algorithm} {shown}".rstrip(), f"{spec.train.n_envs} envs"]
     if normalised:
         parts.append("task observations normalised" if task_only else "observations normalised")
     if spec.train.normalize_returns:

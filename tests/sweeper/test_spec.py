@@ -136,7 +136,7 @@ def test_validate_prints_expansion(tmp_path):
     # what the trials will train with: the sweep's hyperparameters over the model's defaults
     assert lines["training"].startswith("PPO n_steps=128, batch_size=128, n_epochs=2")
     assert "learning_rate=0.0003, net_arch=[64, 64]" in lines["training"]
-    assert "normalised" not in lines["training"]
+    assert "normalised" not in lines["training"] and "; 4 envs" in lines["training"]
 
 
 def test_studies_yaml_files_are_valid():
