@@ -70,8 +70,12 @@ MOBL26_EFFORT = EffortCoefficients(
     ejk_work=0.01125,
 )
 # 26 muscles start with less exploration noise than SB3's std 1 on excitations in [0, 1]
-# (which co-contracts every muscle at random) and get a wider network
-MOBL26_PPO = {"policy_kwargs": {"net_arch": [128, 128], "log_std_init": -1.0}}
+# (which co-contracts every muscle at random) and get a wider network. Rollouts of 32 envs x
+# 128 steps (the same 4,096 steps per update as 16 x 256, from twice as many episodes) with
+# the task's observation standardised: 7+ of 8 seeds reach 90% pointing within 1.5M steps on
+# an AMD EPYC VM, where 16 x 256 reached 5 of 8 (benchmarks/results/learn_reliability.json)
+MOBL26_PPO = {"n_steps": 128, "policy_kwargs": {"net_arch": [128, 128], "log_std_init": -1.0}}
+MOBL26_N_ENVS = 32
 
 MODELS: dict[str, ModelDeclaration] = {
     d.name: d
@@ -85,6 +89,8 @@ MODELS: dict[str, ModelDeclaration] = {
             MOBL26_EFFORT,
             MOBL26_PPO,
             "MoBL Arms' 5 DoF and 26 muscles from myo-sim's MyoArm, fast settings",
+            normalize_observations="task",
+            n_envs=MOBL26_N_ENVS,
         ),
         ModelDeclaration(
             "mobl26_reference",
@@ -92,6 +98,8 @@ MODELS: dict[str, ModelDeclaration] = {
             MOBL26_EFFORT,
             MOBL26_PPO,
             "the same arm with myo-sim's own simulation settings",
+            normalize_observations="task",
+            n_envs=MOBL26_N_ENVS,
         ),
     )
 }

@@ -16,6 +16,5 @@ exclude:
 seeds: 2
 train:
   total_timesteps: 2000000
-  n_envs: 16
   eval_every: 250000
   checkpoint_every: 250000

@@ -16,7 +16,6 @@ exclude:
 seeds: 2
 train:
   total_timesteps: 5000000
-  n_envs: 16
   eval_every: 250000
   checkpoint_every: 250000
 evaluation:

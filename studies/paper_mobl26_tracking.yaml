@@ -14,6 +14,5 @@ reward:
 seeds: 2
 train:
   total_timesteps: 3000000
-  n_envs: 16
   eval_every: 250000
   checkpoint_every: 250000
