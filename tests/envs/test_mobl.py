@@ -87,8 +87,10 @@ def test_reference_model_runs_tasks(task):
 # round sums differently on different instruction sets (AVX-512 or AVX2, FMA or not), and PPO
 # amplifies last-bit differences over thousands of updates, so one seed on another CPU is
 # another sample of the seed distribution. Mean distance after/before, seeds 0-3, measured on an
-# AMD EPYC VM: 0.72, 0.85, 0.46, 0.39 at 100k steps (seed 0 passed 0.7 on the Intel Xeon VM)
-# and 0.31, 0.55, 0.32, 0.23 at 200k; the bound leaves 0.25 over the worst of them. So the test
+# AMD EPYC VM under mobl26's defaults (32 envs x 128 steps, task-only normalisation): 0.76,
+# 0.95, 0.24, 0.27 at 106k steps and 0.47, 0.24, 0.15, 0.11 at 213k (under the 16 x 256
+# defaults before: 0.72, 0.85, 0.46, 0.39 and 0.31, 0.55, 0.32, 0.23; seed 0 passed 0.7 on the
+# Intel Xeon VM); the bound leaves 0.33 over the worst of them at the end. So the test
 # asks most seeds, not one, to improve: each trains until its first check (every 50k steps)
 # that meets the bound, and the test ends once enough seeds have. (Whether seeds reach 90%
 # success, ~1M steps each, is measured by benchmarks/learn_reliability.py.)
