@@ -81,8 +81,12 @@ def declared_normalization(model: Any) -> bool | str:
 
 
 def task_observation_width(task: Any) -> int:
-    """The width of a task's own observation, which follows the arm's proprioception."""
-    return sum(envs.task_class(task).task_class.task_obs_parts)
+    """The width of a task's own observation, which follows the arm's proprioception (0 for
+    an env that is not an `HCIEnv`: it declares none)."""
+    try:
+        return sum(envs.task_class(task).task_class.task_obs_parts)
+    except EnvConfigError:
+        return 0
 
 
 class LinearDecay:
@@ -107,8 +111,9 @@ def with_normalizer(kwargs: dict[str, Any], how: bool | str, task: Any) -> dict[
         width = task_observation_width(task)
         if not width:
             raise EnvConfigError(
-                f"train.normalize_observations: task: {task!r} declares no observation of its "
-                "own (task_obs_parts) to standardise; use true or false"
+                f"train.normalize_observations: task (given, or the model's default when "
+                f"unset): {task!r} declares no observation of its own (task_obs_parts) to "
+                "standardise; set train.normalize_observations to true or false"
             )
         policy["features_extractor_kwargs"] = {"last": width}
     return {**kwargs, "policy_kwargs": policy}

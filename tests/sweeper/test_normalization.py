@@ -41,6 +41,16 @@ def test_task_only_normalisation_passes_the_proprioception_unchanged():
     np.testing.assert_allclose(out[:, 3:].std(0), 1, atol=1e-3)
 
 
+def test_task_only_normalisation_of_an_env_without_a_task_part_is_refused_with_the_fix():
+    from envs.errors import EnvConfigError
+    from sweeper.trial import with_normalizer
+
+    with pytest.raises(
+        EnvConfigError, match="CartPole-v1' declares no observation.*true or false"
+    ):
+        with_normalizer({}, "task", "CartPole-v1")
+
+
 @pytest.mark.slow
 def test_a_trial_learns_the_statistics_and_its_saved_policy_keeps_them(tmp_path):
     spec = load_spec(write_spec(tmp_path, steps=2048, extra=""))
