@@ -22,7 +22,8 @@ Each finished (task and reward, seed) is merged into
 `benchmarks/results/learn_case_studies[_MODEL].json`, one entry per task and reward
 (distance + bonus under the task's name, other rewards as "TASK_REWARD") with its runs, one
 per seed; seeds run in parallel, one per core. A run in progress saves its model and curve
-after every evaluation under `runs/bench/` and continues from there when started again.
+after every evaluation under `runs/bench/` and continues from there when started again under
+the same defaults; each run records the defaults it trained with.
 """
 
 from __future__ import annotations
@@ -153,6 +154,7 @@ def learn_typing(
     from envs.phrases import EVAL_PHRASES
     from envs.rewards import RewardConfig
     from envs.vector import BatchedVecEnv
+    from sweeper.trial import model_defaults
 
     torch.set_num_threads(1)
     config = RewardConfig(distance_kind="exponential", **reward)
@@ -183,6 +185,7 @@ def learn_typing(
         "wall_s": round(progress["train_s"], 1),
         "reached_target": curve[-1][1] <= CER_TARGET,
         "curve": curve,
+        "defaults": model_defaults(arm),
     }
 
 
@@ -196,6 +199,7 @@ def learn_remote_control(
     from envs.model_declarations import declared_n_envs
     from envs.rewards import RewardConfig
     from envs.vector import BatchedVecEnv
+    from sweeper.trial import model_defaults
 
     torch.set_num_threads(1)
     config = RewardConfig(distance_kind="exponential", **reward)
@@ -225,12 +229,15 @@ def learn_remote_control(
         "steps": int(model.num_timesteps),
         "wall_s": round(progress["train_s"], 1),
         "curve": curve,
+        "defaults": model_defaults(arm),
     }
 
 
 def run_job(arm: str, task: str, name: str, seed: int, args: argparse.Namespace) -> dict:
     """One (task, reward, seed): its run, continued from its saved state when there is one."""
-    state = STATE / f"case_{arm}_{task}_{name}_{seed}"
+    from learn_core_tasks import state_folder  # beside this script
+
+    state = state_folder(f"case_{arm}_{task}_{name}_{seed}", arm)
     if task == "typing":
         budget = args.budget or BUDGET["typing"].get(arm, BUDGET["typing"]["mobl26"])
         reward = TYPING_REWARDS[name]

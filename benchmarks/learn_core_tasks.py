@@ -11,14 +11,16 @@ evaluation after two more rounds. Tracking reports the final time inside and mea
 the target surface. Seeds run in parallel, one per core.
 
 Each finished (task, seed) is merged into `benchmarks/results/learn_core_tasks[_MODEL].json`;
-a run in progress checkpoints after every evaluation under `runs/bench/` and continues from
-there when started again (hours-long mobl26 runs fit around interruptions).
+each run records the defaults it trained with (`sweeper.trial.model_defaults`). A run in
+progress checkpoints after every evaluation under `runs/bench/` and continues from there when
+started again under the same defaults (hours-long mobl26 runs fit around interruptions).
 """
 
 from __future__ import annotations
 
 import argparse
 import fcntl
+import hashlib
 import json
 import math
 import os
@@ -44,6 +46,15 @@ def results_path(model: str) -> Path:
     return ROOT / "results" / f"learn_core_tasks{suffix}.json"
 
 
+def state_folder(name: str, arm: str) -> Path:
+    """Where a run in progress checkpoints: named after the run and a digest of the model's
+    defaults, so that a run under other defaults starts afresh instead of continuing it."""
+    from sweeper.trial import model_defaults
+
+    digest = hashlib.sha256(json.dumps(model_defaults(arm), sort_keys=True).encode())
+    return STATE / f"{name}_{digest.hexdigest()[:8]}"
+
+
 def evaluate(model, task: str, reward, arm: str) -> dict:
     """The paper's protocol (5 episodes, fixed seed, deterministic), as the sweeper runs it."""
     import envs
@@ -60,14 +71,14 @@ def run_seed(arm: str, task: str, seed: int, eval_every: int) -> dict:
     from envs.rewards import RewardConfig
     from envs.tasks.declarations import BUILTIN
     from envs.vector import BatchedVecEnv
-    from sweeper.trial import default_ppo, learn, without_log_files
+    from sweeper.trial import default_ppo, learn, model_defaults, without_log_files
 
     torch.set_num_threads(1)
     reward = RewardConfig(
         bonus_weight=BONUS[task], distance_kind="exponential", distance_weight=1.0
     )
     venv = BatchedVecEnv(task, declared_n_envs(arm), model=arm, reward=reward, seed=seed * 1000)
-    state = STATE / f"{arm}_{task}_{seed}"
+    state = state_folder(f"{arm}_{task}_{seed}", arm)
     if (state / "model.zip").exists():  # continue an interrupted run
         model = without_log_files(PPO.load(state / "model.zip", env=venv, device="cpu"))
         progress = json.loads((state / "progress.json").read_text())
@@ -95,7 +106,12 @@ def run_seed(arm: str, task: str, seed: int, eval_every: int) -> dict:
         if progress["extra"] >= 2:
             break
     final, reached = progress["final"], progress["reached"]
-    common = {"seed": seed, "steps": model.num_timesteps, "curve": progress["curve"]}
+    common = {
+        "seed": seed,
+        "steps": model.num_timesteps,
+        "curve": progress["curve"],
+        "defaults": model_defaults(arm),
+    }
     if task == "tracking":
         return {
             **common,

@@ -29,7 +29,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 import envs
 from envs.errors import EnvConfigError, PhysicsError
 from envs.evaluation import evaluate
-from envs.model_declarations import MODELS, ModelDeclaration
+from envs.model_declarations import MODELS, ModelDeclaration, declared_n_envs
 from envs.rewards import RewardConfig
 from envs.tasks.declarations import env_class
 from envs.tasks.env import HCIEnv
@@ -135,6 +135,16 @@ def algorithm_kwargs(spec: SweepSpec) -> dict[str, Any]:
     if how is None:
         how = ppo and declared_normalization(spec.model)
     return with_normalizer(kwargs, how, spec.task)
+
+
+def model_defaults(model: Any) -> dict[str, Any]:
+    """What `default_ppo` trains a model with, for a benchmark's record: PPO's
+    hyperparameters, the observation normalisation and the number of envs it declares."""
+    return {
+        **ppo_defaults(model),
+        "normalize_observations": declared_normalization(model),
+        "n_envs": declared_n_envs(model),
+    }
 
 
 def default_ppo(model: Any, venv: BatchedVecEnv, seed: int) -> PPO:

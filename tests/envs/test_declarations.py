@@ -78,3 +78,18 @@ def test_models_are_declared_once_and_every_reader_reads_the_declaration():
     for name, declared in MODELS.items():
         assert ppo_defaults(name) == {**PPO_DEFAULTS, **declared.ppo}
     assert ppo_defaults({"xml": "lab.xml", "end_effector": "tip"}) == PPO_DEFAULTS
+
+
+def test_a_benchmarks_record_of_defaults_is_the_models_declaration():
+    from envs.models import MODELS
+    from sweeper.trial import PPO_DEFAULTS, model_defaults
+
+    for name, declared in MODELS.items():
+        assert model_defaults(name) == {
+            **PPO_DEFAULTS,
+            **declared.ppo,
+            "normalize_observations": declared.normalize_observations,
+            "n_envs": declared.n_envs,
+        }
+    user_model = model_defaults({"xml": "lab.xml", "end_effector": "tip"})
+    assert user_model == {**PPO_DEFAULTS, "normalize_observations": False, "n_envs": 16}
