@@ -36,7 +36,7 @@ STATE = ROOT.parent / "runs" / "bench"
 BONUS = {"pointing": 8.0, "choice_reaction": 8.0, "tracking": 0.5}
 BUDGET = {
     "arm": {"pointing": 1_500_000, "choice_reaction": 10_000_000, "tracking": 1_000_000},
-    "mobl26": {"pointing": 5_000_000, "choice_reaction": 10_000_000, "tracking": 5_000_000},
+    "mobl26": {"pointing": 5_000_000, "choice_reaction": 10_000_000, "tracking": 3_000_000},
 }
 EVAL_EVERY = {"arm": 50_000, "mobl26": 100_000}
 
