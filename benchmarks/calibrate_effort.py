@@ -11,9 +11,12 @@ the result does not depend on it), until a working and a failing weight lie a fa
 One training per effort model at a time; a worker left free trains the weight after one in
 flight, assuming the search's trend goes on (`envs.calibration.speculate`).
 Finished trainings are kept in `benchmarks/results/calibrate_effort_runs.json` and reused when
-the script is started again. Prints, and merges into `benchmarks/results/calibrate_effort.json`,
-one line per model: the success per weight, the break weights, and the coefficients to give
-the model (`ArmModel.effort`) so that its break weights become the paper's.
+the script is started again under the same coefficients and PPO defaults. Prints, and merges
+into `benchmarks/results/calibrate_effort.json`, one line per model, PPO defaults and
+coefficients it started from: the success per weight, the break weights, and the coefficients
+to give the model (`ArmModel.effort`) so that its break weights become the paper's. Run again
+on a calibrated model (after its PPO defaults changed, say), it checks the calibration: break
+weights within a factor 2 of the paper's keep it; the line's coefficients otherwise.
 """
 
 from __future__ import annotations
@@ -49,12 +52,14 @@ RUNS = RESULTS / "calibrate_effort_runs.json"
 def successes(
     runs: list[dict], model: str, effort: str, seed: int, steps: int, coefficients: dict
 ) -> dict[float, float]:
-    """weight -> success of the kept trainings of this search."""
+    """weight -> success of the kept trainings of this search (under the model's PPO defaults
+    now)."""
+    from sweeper.trial import model_defaults
+
+    search = (model, effort, seed, steps, coefficients, model_defaults(model))
+    fields = ("model", "effort", "seed", "steps", "coefficients", "defaults")
     return {
-        float(r["weight"]): r["success"]
-        for r in runs
-        if (r["model"], r["effort"], r["seed"], r["steps"]) == (model, effort, seed, steps)
-        and r["coefficients"] == coefficients
+        float(r["weight"]): r["success"] for r in runs if tuple(r[f] for f in fields) == search
     }
 
 
@@ -88,6 +93,7 @@ def main() -> None:
     args = parse_args()
     from envs.models import BUILTIN
     from envs.rewards import AUTHORS_EFFORT
+    from sweeper.trial import model_defaults
 
     efforts = args.efforts.split(",")
     in_use = coefficients_in_use(args.model, efforts)
@@ -142,6 +148,7 @@ def main() -> None:
         "task": TASK,
         "steps": args.steps,
         "seed": args.seed,
+        "defaults": model_defaults(args.model),
         "success": {e: {f"{w:g}": s for w, s in sorted(table[e].items())} for e in efforts},
         "break_weight": {e: round(b, 3) for e, b in breaks.items()},
         "paper_break_weight": {e: round(PAPER_BREAK_WEIGHT[e], 3) for e in efforts},
@@ -150,7 +157,9 @@ def main() -> None:
     }
     path = RESULTS / "calibrate_effort.json"
     lines = path.read_text().splitlines() if path.exists() else []
-    lines = [x for x in lines if json.loads(x)["model"] != args.model] + [json.dumps(line)]
+    same = ("model", "defaults", "coefficients_used")  # a check under other defaults: a line
+    lines = [x for x in lines if [json.loads(x)[k] for k in same] != [line[k] for k in same]]
+    lines.append(json.dumps(line))
     path.write_text("\n".join(lines) + "\n")
     if args.json:
         print(json.dumps(line))

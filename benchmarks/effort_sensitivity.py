@@ -4,12 +4,13 @@
         [--efforts dc,ctc,jac,ejk] [--weights 0.5,2,10,20] [--workers 2] [--json]
 
 Each (effort model, weight, seed) trains PPO on choice reaction (bonus 8 + exponential
-distance 1 + the effort term, the model's own effort coefficients) for `--steps` (default per
-model, STEPS: ~2.3x the steps the learning benchmark's seeds needed to 90% success) and
-evaluates it as the paper does (5 deterministic episodes, fixed seed). Finished runs are kept
-in `benchmarks/results/effort_sensitivity_runs.json` and skipped when the benchmark is started
-again; a run interrupted midway continues from its last checkpoint (every CHECKPOINT_EVERY
-steps, under `runs/bench/effort_sensitivity/`). Prints one line per model:
+distance 1 + the effort term, the model's own effort coefficients and PPO defaults) for
+`--steps` (default per model, STEPS: ~2.3x the steps the learning benchmark's seeds needed to
+90% success) and evaluates it as the paper does (5 deterministic episodes, fixed seed).
+Finished runs, with the coefficients and defaults they trained under, are kept in
+`benchmarks/results/effort_sensitivity_runs.json` and skipped when the benchmark is started
+again under the same ones; a run interrupted midway continues from its last checkpoint
+(every CHECKPOINT_EVERY steps, under `runs/bench/effort_sensitivity/`). Prints one line per model:
 `{"model": ..., "task": "choice_reaction", "success": {"dc": {"0.5": s, ...}, ...}}`, s the
 mean success rate over the seeds (per seed under "runs"), and writes those lines to
 `benchmarks/results/effort_sensitivity.json` (the model's line after every finished run, so a
@@ -56,7 +57,7 @@ def run_one(model: str, task: str, effort: str, weight: float, seed: int, steps:
     from envs.model_declarations import declared_n_envs
     from envs.rewards import RewardConfig
     from envs.vector import BatchedVecEnv
-    from sweeper.trial import default_ppo, learn, without_log_files
+    from sweeper.trial import default_ppo, learn, model_defaults, without_log_files
 
     torch.set_num_threads(1)
     reward = RewardConfig(
@@ -76,6 +77,7 @@ def run_one(model: str, task: str, effort: str, weight: float, seed: int, steps:
         "seed": seed,
         "steps": steps,
         "coefficients": coefficients,
+        "defaults": model_defaults(model),
     }
     digest = hashlib.sha1(repr(key(run)).encode()).hexdigest()[:10]  # the run's identity
     checkpoint = STATE / f"{model}_{effort}_{weight:g}_seed{seed}_{digest}.zip"
@@ -101,7 +103,7 @@ JOB_FIELDS = ("model", "task", "effort", "weight", "seed", "steps")
 
 
 def key(run: dict) -> tuple:
-    """A run's identity: a run under other coefficients is another run."""
+    """A run's identity: a run under other coefficients or PPO defaults is another run."""
     coefficients = tuple(sorted(run["coefficients"].items()))
     return (
         run["model"],
@@ -111,6 +113,7 @@ def key(run: dict) -> tuple:
         run["seed"],
         run["steps"],
         coefficients,
+        json.dumps(run["defaults"], sort_keys=True),
     )
 
 
@@ -140,18 +143,25 @@ def store(run: dict, path: Path = RUNS) -> None:
 
 def summary(model: str, runs: list[dict], steps: int) -> dict:
     """The benchmark's line for one model: mean success per effort model and weight."""
+    from sweeper.trial import model_defaults
+
     by_cell: dict[str, dict[str, list[float]]] = {}
     in_use = coefficients_in_use(model, COEFFICIENTS)
+    defaults = model_defaults(model)
     for r in runs:
-        if (r["model"], r["task"], r["steps"]) == (model, TASK, steps) and r[
-            "coefficients"
-        ] == in_use[r["effort"]]:
+        if (r["model"], r["task"], r["steps"], r["defaults"]) == (
+            model,
+            TASK,
+            steps,
+            defaults,
+        ) and r["coefficients"] == in_use[r["effort"]]:
             cell = by_cell.setdefault(r["effort"], {}).setdefault(f"{r['weight']:g}", [])
             cell.append(r["success"])
     return {
         "model": model,
         "task": TASK,
         "steps": steps,
+        "defaults": defaults,
         "success": {
             e: {w: round(sum(v) / len(v), 3) for w, v in ws.items()} for e, ws in by_cell.items()
         },
@@ -180,9 +190,12 @@ def main() -> None:
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
     args.steps = args.steps or default_steps(args.model)
+    from sweeper.trial import model_defaults
+
     done = {key(r) for r in stored_runs()}
     efforts = args.efforts.split(",")
     in_use = coefficients_in_use(args.model, efforts)
+    defaults = model_defaults(args.model)
     jobs = [  # seed by seed: a first seed of every cell before the second
         (args.model, TASK, effort, float(weight), seed, args.steps)
         for seed in range(args.seeds)
@@ -192,7 +205,8 @@ def main() -> None:
     todo = [
         job
         for job in jobs
-        if key(dict(zip(JOB_FIELDS, job), coefficients=in_use[job[2]])) not in done
+        if key(dict(zip(JOB_FIELDS, job), coefficients=in_use[job[2]], defaults=defaults))
+        not in done
     ]
     print(f"# {len(jobs) - len(todo)} of {len(jobs)} runs kept from earlier", flush=True)
     with ProcessPoolExecutor(args.workers) as pool:

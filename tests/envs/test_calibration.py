@@ -92,14 +92,20 @@ def test_envs_apply_their_model_s_coefficients():
 
 @pytest.mark.parametrize("model", ["arm", "mobl26", "mobl26_reference"])
 def test_built_in_models_carry_their_committed_calibration(model, request):
-    """The c_i in the code are those the committed calibration run derived (calibrate_effort.py
-    writes them; a re-run that is not copied into the model fails here)."""
+    """The c_i in the code are those a committed calibration run derived from the coefficients
+    before them (calibrate_effort.py writes them; a re-calibration that is not copied into the
+    model fails here; a check, which starts from the c_i in the code, derives none)."""
     if model != "arm":
         request.getfixturevalue("mobl26_available")
     calibrated = model.removesuffix("_reference")
     lines = (RESULTS / "calibrate_effort.json").read_text().splitlines()
-    derived = {d["model"]: d["coefficients"] for d in map(json.loads, lines)}[calibrated]
-    assert envs.models.BUILTIN[model]().effort.to_dict() == derived
+    in_code = envs.models.BUILTIN[model]().effort.to_dict()
+    derived = [
+        d["coefficients"]
+        for d in map(json.loads, lines)
+        if d["model"] == calibrated and d["coefficients_used"] != in_code
+    ]
+    assert in_code in derived
 
 
 def test_a_free_worker_trains_the_weight_after_one_in_flight():
