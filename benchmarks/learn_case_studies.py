@@ -23,7 +23,8 @@ Each finished (task and reward, seed) is merged into
 (distance + bonus under the task's name, other rewards as "TASK_REWARD") with its runs, one
 per seed; seeds run in parallel, one per core. A run in progress saves its model and curve
 after every evaluation under `runs/bench/` and continues from there when started again under
-the same defaults; each run records the defaults it trained with.
+the same defaults; each run records the defaults it trained with, and a run the results hold
+under the model's defaults now is not trained again.
 """
 
 from __future__ import annotations
@@ -247,6 +248,11 @@ def run_job(arm: str, task: str, name: str, seed: int, args: argparse.Namespace)
     return learn_remote_control(arm, reward, kwargs, budget, args.eval_every, seed, state)
 
 
+def result_key(task: str, name: str) -> str:
+    """Where a task and reward's runs are stored: distance + bonus under the task's name."""
+    return task if name == "distance+bonus" else f"{task}_{name}"
+
+
 def merge(path: Path, key: str, run: dict) -> dict:
     """Add a run to the stored results under `key` (a seed run again replaces its earlier
     run), under a lock: invocations side by side merge."""
@@ -286,14 +292,19 @@ def main() -> None:
                 choices = ", ".join(tables[task])
                 raise SystemExit(f"--rewards {name!r} for {task}: choose from {choices}")
     seeds = args.seed if args.seed is not None else list(range(args.seeds))
-    jobs = [(task, name, seed) for task in tasks for name in names for seed in seeds]
-    path, out = results_path(args.model), {}
+    from learn_core_tasks import kept_run  # beside this script
+
+    path = results_path(args.model)
+    out = json.loads(path.read_text()) if path.exists() else {}
+    every = [(task, name, seed) for task in tasks for name in names for seed in seeds]
+    jobs = [job for job in every if not kept_run(out, result_key(*job[:2]), job[2], args.model)]
+    for task, name, seed in (job for job in every if job not in jobs):
+        print(f"{result_key(task, name)} seed {seed}: kept from the results (the same defaults)")
     with ProcessPoolExecutor(args.workers) as pool:
         futures = {job: pool.submit(run_job, args.model, *job, args) for job in jobs}
         for (task, name, _), future in futures.items():  # merged as each finishes
-            key = task if name == "distance+bonus" else f"{task}_{name}"
-            out = merge(path, key, future.result())
-    keys = [t if n == "distance+bonus" else f"{t}_{n}" for t in tasks for n in names]
+            out = merge(path, result_key(task, name), future.result())
+    keys = [result_key(t, n) for t in tasks for n in names]
     if args.json:
         print(json.dumps({k: out[k] for k in keys}))
         return

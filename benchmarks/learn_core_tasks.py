@@ -11,9 +11,10 @@ evaluation after two more rounds. Tracking reports the final time inside and mea
 the target surface. Seeds run in parallel, one per core.
 
 Each finished (task, seed) is merged into `benchmarks/results/learn_core_tasks[_MODEL].json`;
-each run records the defaults it trained with (`sweeper.trial.model_defaults`). A run in
-progress checkpoints after every evaluation under `runs/bench/` and continues from there when
-started again under the same defaults (hours-long mobl26 runs fit around interruptions).
+each run records the defaults it trained with (`sweeper.trial.model_defaults`), and a (task,
+seed) the results hold under the model's defaults now is not trained again. A run in progress
+checkpoints after every evaluation under `runs/bench/` and continues from there when started
+again under the same defaults (hours-long mobl26 runs fit around interruptions).
 """
 
 from __future__ import annotations
@@ -128,6 +129,16 @@ def run_seed(arm: str, task: str, seed: int, eval_every: int) -> dict:
     }
 
 
+def kept_run(out: dict, key: str, seed: int, arm: str) -> dict | None:
+    """The stored run of (`key`, `seed`) when it trained under the model's defaults now (the
+    benchmark started again does not train it again); None otherwise."""
+    from sweeper.trial import model_defaults
+
+    runs = out.get(key, {}).get("runs", [])
+    run = next((r for r in runs if r["seed"] == seed), None)
+    return run if run and run.get("defaults") == model_defaults(arm) else None
+
+
 def median_or_none(values: list) -> float | None:
     """The median, a seed that never reached the target counting as slower than every other
     (None when that seed is the median)."""
@@ -176,9 +187,11 @@ def main() -> None:
     tasks = [t for arg in args.tasks for t in arg.split(",")]
     seeds = args.seed if args.seed is not None else list(range(args.seeds))
     eval_every = args.eval_every or EVAL_EVERY.get(args.model, EVAL_EVERY["mobl26"])
-    jobs = [(t, s) for t in tasks for s in seeds]
     path = results_path(args.model)
-    out: dict = {}
+    out = json.loads(path.read_text()) if path.exists() else {}
+    jobs = [(t, s) for t in tasks for s in seeds if not kept_run(out, t, s, args.model)]
+    for task, seed in sorted(set((t, s) for t in tasks for s in seeds) - set(jobs)):
+        print(f"{args.model} {task} seed {seed}: kept from the results (the same defaults)")
     with ProcessPoolExecutor(args.workers) as pool:
         futures = {
             job: pool.submit(run_seed, args.model, job[0], job[1], eval_every) for job in jobs
