@@ -27,7 +27,9 @@ ROOT = Path(__file__).resolve().parent
 REPO = ROOT.parent
 STUDIES = REPO / "studies"
 RESULTS = ROOT / "results" / "paper_tables.json"
-STORAGE = f"sqlite:///{REPO / 'runs' / 'paper_tables.db'}"
+# the tables' studies, committed beside their results: every trial stays queryable with
+# `sweeper results`, and a table a session did not finish continues in the next one
+STORAGE = f"sqlite:///{ROOT / 'results' / 'paper_tables.db'}"
 MODELS = ("arm", "mobl26")
 TASKS = ("pointing", "choice_reaction", "tracking", "remote_control", "typing")
 METRIC = {"tracking": "time_inside", "typing": "cer"}  # success_rate elsewhere
