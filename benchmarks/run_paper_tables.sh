@@ -1,0 +1,16 @@
+#!/usr/bin/env bash
+# The paper on mobl26 and arm, on two cores: the case studies learned on mobl26
+# (learn_case_studies.py: remote control and two-hand typing, 2 seeds, one per core), then the
+# paper's tables (paper_tables.py --run: arm's, then mobl26's, two trials at a time). Everything
+# continues where it stopped when started again: a finished case-study run is kept, a finished
+# trial never runs again (the tables' studies are in benchmarks/results/paper_tables.db).
+# Run it from a worktree of a fixed commit:
+#   git worktree add --detach ../wt-tables HEAD && cd ../wt-tables && PYTHONPATH=$PWD \
+#       PYTHON=../main/.venv/bin/python nohup benchmarks/run_paper_tables.sh > tables.log 2>&1 &
+set -eu
+cd "$(dirname "$0")/.."
+PY=${PYTHON:-.venv/bin/python}
+"$PY" benchmarks/learn_case_studies.py --model mobl26 --tasks remote_control,typing --seeds 2 \
+    --workers 2
+"$PY" benchmarks/paper_tables.py --run --models arm
+"$PY" benchmarks/paper_tables.py --run --models mobl26
