@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
-# The paper on mobl26 and arm, on two cores: the case studies learned on mobl26
-# (learn_case_studies.py: remote control and two-hand typing, 2 seeds, one per core), then the
+# The paper on mobl26 and arm, on two cores: tracking learned on mobl26 (learn_core_tasks.py,
+# seeds 0 and 1 side by side), the case studies learned on mobl26 (learn_case_studies.py:
+# remote control and two-hand typing, 2 seeds, one per core), then the
 # paper's tables (paper_tables.py --run: arm's, then mobl26's, two trials at a time). Everything
-# continues where it stopped when started again: a finished case-study run is kept, a finished
+# continues where it stopped when started again: a finished learning run is kept, a finished
 # trial never runs again (the tables' studies are in benchmarks/results/paper_tables.db).
 # Run it from a worktree of a fixed commit:
 #   git worktree add --detach ../wt-tables HEAD && cd ../wt-tables && PYTHONPATH=$PWD \
@@ -10,6 +11,10 @@
 set -eu
 cd "$(dirname "$0")/.."
 PY=${PYTHON:-.venv/bin/python}
+tracking() { "$PY" benchmarks/learn_core_tasks.py --model mobl26 --workers 1 --tasks tracking --seed "$1"; }
+tracking 0 & first=$!
+tracking 1
+wait "$first"
 "$PY" benchmarks/learn_case_studies.py --model mobl26 --tasks remote_control,typing --seeds 2 \
     --workers 2
 "$PY" benchmarks/paper_tables.py --run --models arm
