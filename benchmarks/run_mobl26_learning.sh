@@ -6,7 +6,8 @@
 # the paper's tables, run_paper_tables.sh). A (task, seed) the results hold under these
 # defaults, and a kept calibration training, are not trained again; a run in progress
 # continues from its checkpoint under runs/bench/. Each finished run merges into
-# benchmarks/results/ (learn_core_tasks_mobl26.json, calibrate_effort[_runs].json). Run it from a worktree of a fixed commit:
+# benchmarks/results/ (learn_core_tasks_mobl26.json, calibrate_effort[_runs].json). Run it
+# from a worktree of a fixed commit:
 #   git worktree add ../wt-learn HEAD && cd ../wt-learn && PYTHONPATH=$PWD \
 #       PYTHON=../main/.venv/bin/python nohup benchmarks/run_mobl26_learning.sh > learning.log 2>&1 &
 set -u
