@@ -2,6 +2,7 @@
 
     python benchmarks/paper_tables.py [--run] [--models arm mobl26] [--tasks T ...]
         [--storage URL] [--json]
+    python benchmarks/paper_tables.py --findings
 
 Each table is a ready study, `studies/paper_<model>_<task>.yaml` (2 seeds, one budget and the
 model's PPO defaults for all its configurations). `--run` submits the selected tables one after
@@ -12,6 +13,7 @@ mean and standard error over its completed seeds of the table's metric (success 
 inside the target for tracking; the CER of two-hand phrase typing) at the study's budget, one
 JSON object per line of `benchmarks/results/paper_tables.json`:
 {"model", "task", "reward": {the five reward fields}, "seeds", "steps", "metric", "mean", "sem"}.
+`--findings` prints the README's table of the paper's findings per model from that file.
 """
 
 from __future__ import annotations
@@ -80,6 +82,104 @@ def table_lines(path: Path, storage: Any) -> list[dict[str, Any]]:
     return lines
 
 
+# the paper's findings without effort (its Section 5): (task, finding, the paper's number, the
+# reward fields selecting the configurations that show it, the fields naming each of them)
+KIND = ("distance_kind",)
+FINDINGS: list[tuple[str, str, str, dict[str, float], tuple[str, ...]]] = [
+    (
+        "pointing",
+        "distance + bonus 8 succeeds",
+        ">= 0.9",
+        {"bonus_weight": 8, "distance_weight": 1},
+        KIND,
+    ),
+    ("pointing", "distance alone hovers at the target", "< 0.25", {"bonus_weight": 0}, KIND),
+    ("pointing", "bonus 8 alone reaches near targets only", "< 0.25", {"distance_weight": 0}, ()),
+    (
+        "choice_reaction",
+        "distance + bonus 8 succeeds",
+        "near 1",
+        {"bonus_weight": 8, "distance_weight": 1},
+        KIND,
+    ),
+    (
+        "choice_reaction",
+        "distance alone touches from the side",
+        "< 0.25",
+        {"bonus_weight": 0},
+        KIND,
+    ),
+    ("choice_reaction", "bonus 8 alone presses one button", "< 0.25", {"distance_weight": 0}, ()),
+    (
+        "tracking",
+        "a large bonus (8) tracks worse than 0 or 0.5",
+        "8 < 0, 0.5",
+        {},
+        ("bonus_weight",),
+    ),
+    (
+        "remote_control",
+        "distance + bonus 1 succeeds",
+        "1.0",
+        {"bonus_weight": 1, "distance_weight": 1},
+        (),
+    ),
+    ("remote_control", "distance alone fails to steer", "0.4", {"bonus_weight": 0}, ()),
+    ("remote_control", "bonus 1 alone does not move", "0.0", {"distance_weight": 0}, ()),
+    (
+        "typing",
+        "distance + bonus 30 types (CER)",
+        "<= 0.10",
+        {"bonus_weight": 30, "distance_weight": 1},
+        (),
+    ),
+    ("typing", "distance alone presses from below (CER)", "> 0.75", {"bonus_weight": 0}, ()),
+    ("typing", "bonus 30 alone moves at random (CER)", "> 0.75", {"distance_weight": 0}, ()),
+]
+SHORT = {"absolute": "abs", "squared": "sq", "exponential": "exp"}
+
+
+def label(field: str, value: Any) -> str:
+    """A reward field's value as a table cell names it: "exp", "bonus 0.5"."""
+    return SHORT[value] if field == "distance_kind" else f"{field.split('_')[0]} {value:g}"
+
+
+def finding_cell(
+    lines: list[dict[str, Any]], model: str, task: str, select: dict, names: tuple[str, ...]
+) -> str:
+    """The selected configurations' means ± standard errors on one model, each named by its
+    `names` fields, with the seeds ("not run yet" without a line)."""
+    chosen = [
+        line
+        for line in lines
+        if (line["model"], line["task"]) == (model, task)
+        and all(line["reward"][k] == v for k, v in select.items())
+    ]
+    if not chosen:
+        return "not run yet"
+    values = []
+    for line in chosen:
+        name = " ".join(label(k, line["reward"][k]) for k in names)
+        sem = "" if line["sem"] is None else f" ± {line['sem']:.2f}"
+        values.append(f"{name} {line['mean']:.2f}{sem}".strip())
+    seeds = sorted({len(line["seeds"]) for line in chosen})
+    return f"{', '.join(values)} ({'-'.join(map(str, seeds))} seeds)"
+
+
+def findings_table(lines: list[dict[str, Any]]) -> str:
+    """Markdown: finding | the paper | one column per model."""
+    rows = [
+        "| finding | the paper | " + " | ".join(f"`{m}`" for m in MODELS) + " |",
+        "| --- | --- | " + " | ".join("---" for _ in MODELS) + " |",
+    ]
+    for task, finding, paper, select, names in FINDINGS:
+        cells = [finding_cell(lines, m, task, select, names) for m in MODELS]
+        rows.append(
+            f"| {task.replace('_', ' ')}: {finding} | {paper} | " + " | ".join(cells) + " |"
+        )
+    return "\n".join(rows)
+
+
 def key(line: dict[str, Any]) -> tuple[str, str, str]:
     return (line["model"], line["task"], json.dumps(line["reward"], sort_keys=True))
 
@@ -104,7 +204,13 @@ def main() -> None:
     parser.add_argument("--tasks", nargs="+", choices=TASKS, default=list(TASKS))
     parser.add_argument("--storage", default=STORAGE, help="where the tables' studies are")
     parser.add_argument("--json", action="store_true", help="print the lines")
+    parser.add_argument(
+        "--findings", action="store_true", help="print the findings table from the results"
+    )
     args = parser.parse_args()
+    if args.findings:
+        print(findings_table([json.loads(s) for s in RESULTS.read_text().splitlines() if s]))
+        return
     tables = [(m, t) for m in args.models for t in args.tasks]
     if args.run:
         for model, task in tables:

@@ -79,3 +79,38 @@ def test_collect_writes_one_line_per_configuration_and_keeps_other_tables(tmp_pa
     both = [x for x in mine if x["reward"]["bonus_weight"] and x["reward"]["distance_weight"]]
     assert len(both) == 3
     assert all(x["mean"] == pytest.approx(0.85) and x["sem"] == pytest.approx(0.05) for x in both)
+
+
+def test_findings_table_names_each_configuration_and_its_seeds():
+    def line(model, task, bonus, kind, distance, mean, sem):
+        reward = {
+            "bonus_weight": bonus,
+            "distance_kind": kind,
+            "distance_weight": distance,
+            "effort_model": "zero",
+            "effort_weight": 0.0,
+        }
+        return {
+            "model": model,
+            "task": task,
+            "reward": reward,
+            "seeds": [0, 1],
+            "mean": mean,
+            "sem": sem,
+        }
+
+    lines = [
+        line("arm", "pointing", 8.0, "absolute", 1.0, 0.99, 0.01),
+        line("arm", "pointing", 8.0, "squared", 1.0, 0.5, 0.5),
+        line("arm", "pointing", 0.0, "squared", 1.0, 0.1, 0.0),
+        line("mobl26", "tracking", 0.5, "exponential", 1.0, 0.81, 0.02),
+    ]
+    rows = paper_tables.findings_table(lines).splitlines()
+    assert rows[0] == "| finding | the paper | `arm` | `mobl26` |"
+    assert len(rows) == 2 + len(paper_tables.FINDINGS)
+    both = next(r for r in rows if r.startswith("| pointing: distance + bonus"))
+    assert both.endswith("| abs 0.99 ± 0.01, sq 0.50 ± 0.50 (2 seeds) | not run yet |")
+    alone = next(r for r in rows if r.startswith("| pointing: distance alone"))
+    assert "| sq 0.10 ± 0.00 (2 seeds) |" in alone  # bonus 8 lines are not distance alone
+    tracking = next(r for r in rows if r.startswith("| tracking"))
+    assert tracking.endswith("| not run yet | bonus 0.5 0.81 ± 0.02 (2 seeds) |")
