@@ -84,57 +84,28 @@ def table_lines(path: Path, storage: Any) -> list[dict[str, Any]]:
 
 # the paper's findings without effort (its Section 5): (task, finding, the paper's number, the
 # reward fields selecting the configurations that show it, the fields naming each of them)
-KIND = ("distance_kind",)
+DISTANCE_ONLY, BONUS_ONLY, KIND = {"bonus_weight": 0}, {"distance_weight": 0}, ("distance_kind",)
+
+
+def both(bonus: float) -> dict[str, float]:
+    """Distance (weight 1, any kind) + the bonus `bonus`."""
+    return {"bonus_weight": bonus, "distance_weight": 1}
+
+
 FINDINGS: list[tuple[str, str, str, dict[str, float], tuple[str, ...]]] = [
-    (
-        "pointing",
-        "distance + bonus 8 succeeds",
-        ">= 0.9",
-        {"bonus_weight": 8, "distance_weight": 1},
-        KIND,
-    ),
-    ("pointing", "distance alone hovers at the target", "< 0.25", {"bonus_weight": 0}, KIND),
-    ("pointing", "bonus 8 alone reaches near targets only", "< 0.25", {"distance_weight": 0}, ()),
-    (
-        "choice_reaction",
-        "distance + bonus 8 succeeds",
-        "near 1",
-        {"bonus_weight": 8, "distance_weight": 1},
-        KIND,
-    ),
-    (
-        "choice_reaction",
-        "distance alone touches from the side",
-        "< 0.25",
-        {"bonus_weight": 0},
-        KIND,
-    ),
-    ("choice_reaction", "bonus 8 alone presses one button", "< 0.25", {"distance_weight": 0}, ()),
-    (
-        "tracking",
-        "a large bonus (8) tracks worse than 0 or 0.5",
-        "8 < 0, 0.5",
-        {},
-        ("bonus_weight",),
-    ),
-    (
-        "remote_control",
-        "distance + bonus 1 succeeds",
-        "1.0",
-        {"bonus_weight": 1, "distance_weight": 1},
-        (),
-    ),
-    ("remote_control", "distance alone fails to steer", "0.4", {"bonus_weight": 0}, ()),
-    ("remote_control", "bonus 1 alone does not move", "0.0", {"distance_weight": 0}, ()),
-    (
-        "typing",
-        "distance + bonus 30 types (CER)",
-        "<= 0.10",
-        {"bonus_weight": 30, "distance_weight": 1},
-        (),
-    ),
-    ("typing", "distance alone presses from below (CER)", "> 0.75", {"bonus_weight": 0}, ()),
-    ("typing", "bonus 30 alone moves at random (CER)", "> 0.75", {"distance_weight": 0}, ()),
+    ("pointing", "distance + bonus 8 succeeds", ">= 0.9", both(8), KIND),
+    ("pointing", "distance alone hovers at the target", "< 0.25", DISTANCE_ONLY, KIND),
+    ("pointing", "bonus 8 alone reaches near targets only", "< 0.25", BONUS_ONLY, ()),
+    ("choice_reaction", "distance + bonus 8 succeeds", "near 1", both(8), KIND),
+    ("choice_reaction", "distance alone touches from the side", "< 0.25", DISTANCE_ONLY, KIND),
+    ("choice_reaction", "bonus 8 alone presses one button", "< 0.25", BONUS_ONLY, ()),
+    ("tracking", "bonus 8 tracks worse than 0 or 0.5", "8 < 0, 0.5", {}, ("bonus_weight",)),
+    ("remote_control", "distance + bonus 1 succeeds", "1.0", both(1), ()),
+    ("remote_control", "distance alone fails to steer", "0.4", DISTANCE_ONLY, ()),
+    ("remote_control", "bonus 1 alone does not move", "0.0", BONUS_ONLY, ()),
+    ("typing", "distance + bonus 30 types (CER)", "<= 0.10", both(30), ()),
+    ("typing", "distance alone presses from below (CER)", "> 0.75", DISTANCE_ONLY, ()),
+    ("typing", "bonus 30 alone moves at random (CER)", "> 0.75", BONUS_ONLY, ()),
 ]
 SHORT = {"absolute": "abs", "squared": "sq", "exponential": "exp"}
 
