@@ -5,10 +5,10 @@
         [--train '{"normalize_observations": true}'] [--need K] [--json]
         [--first 4,7] [--collect] [--state runs/reliability]
 
-Writes a study (exponential distance 1 + bonus 8, or 0.5 for tracking; no effort; the model's
-PPO defaults with `--hyperparameters` over them, its number of envs; `--train` adds `train`
-options such as `normalize_observations`, `normalize_returns`, `learning_rate_schedule`,
-`n_envs`) in the `--state` folder and runs it with `sweeper submit` (two trials at a time);
+Writes a study (exponential distance 1 + bonus 8, 0.5 for tracking, 1 for remote control; no
+effort; the model's PPO defaults with `--hyperparameters` over them, its number of envs;
+`--train` adds `train` options such as `normalize_observations`, `normalize_returns`,
+`learning_rate_schedule`, `n_envs`) in the `--state` folder and runs it with `sweeper submit` (two trials at a time);
 the same command again continues the study where a crash left it and never trains a finished
 seed again: seeds already in the committed results for the same model, task, budget, defaults
 and CPU are not trained again (a later session, on a new machine without this one's study,
@@ -18,8 +18,8 @@ further) and exits with status 1 (a queue goes on to the candidate's next task o
 held); `--first` trains the seeds that failed under other defaults first, so that a candidate
 that does not fix them stops early.
 `--collect` only writes the results of the seeds finished so far (while the study runs
-elsewhere). Each trial evaluates every 100k steps (5 episodes, as the paper) and stops at 90%
-success (`train.stop_at`).
+elsewhere). Each trial evaluates every 100k steps (5 episodes, 10 for remote control, as the
+paper) and stops at 90% success (`train.stop_at`).
 
 Per seed: the learning curve, the steps to 90% success (None: not within the budget) and the
 final diagnostics, in `benchmarks/results/learn_reliability_runs.json`. Per (model, task,
@@ -48,7 +48,8 @@ ROOT = Path(__file__).resolve().parent
 RESULTS = ROOT / "results" / "learn_reliability.json"
 RUNS = ROOT / "results" / "learn_reliability_runs.json"
 STATE = ROOT.parent / "runs" / "reliability"  # the study and its trials (--state)
-BONUS = {"tracking": 0.5}  # the paper's; 8 elsewhere
+BONUS = {"tracking": 0.5, "remote_control": 1.0}  # the paper's; 8 elsewhere
+EPISODES = {"remote_control": 10}  # evaluation episodes: the paper's; 5 elsewhere
 TARGET = 0.9
 EVAL_EVERY = 100_000
 SWEEPER = [sys.executable, "-m", "sweeper.cli"]
@@ -108,7 +109,7 @@ def write_spec(
             "hyperparameters": hyper,
             **options,
         },
-        "evaluation": {"episodes": 5},
+        "evaluation": {"episodes": EPISODES.get(task, 5)},
         "storage": storage_url(),
         "artifacts": str(STATE / "trials"),
     }
