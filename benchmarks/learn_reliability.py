@@ -8,9 +8,9 @@
 Writes a study (exponential distance 1 + bonus 8, 0.5 for tracking, 1 for remote control; no
 effort; the model's PPO defaults with `--hyperparameters` over them, its number of envs;
 `--train` adds `train` options such as `normalize_observations`, `normalize_returns`,
-`learning_rate_schedule`, `n_envs`) in the `--state` folder and runs it with `sweeper submit` (two trials at a time);
-the same command again continues the study where a crash left it and never trains a finished
-seed again: seeds already in the committed results for the same model, task, budget, defaults
+`learning_rate_schedule`, `n_envs`) in the `--state` folder and runs it with `sweeper submit`
+(two trials at a time); the same command again continues the study where a crash left it and
+never trains a finished seed again: seeds already in the committed results for the same model, task, budget, defaults
 and CPU are not trained again (a later session, on a new machine without this one's study,
 trains only the seeds still missing). `--need K` stops the run once more than N - K seeds have
 missed the target (K of N can no longer reach it: a candidate that has failed trains no
