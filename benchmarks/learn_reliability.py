@@ -10,13 +10,13 @@ effort; the model's PPO defaults with `--hyperparameters` over them, its number 
 `--train` adds `train` options such as `normalize_observations`, `normalize_returns`,
 `learning_rate_schedule`, `n_envs`) in the `--state` folder and runs it with `sweeper submit`
 (two trials at a time); the same command again continues the study where a crash left it and
-never trains a finished seed again: seeds already in the committed results for the same model, task, budget, defaults
-and CPU are not trained again (a later session, on a new machine without this one's study,
-trains only the seeds still missing). `--need K` stops the run once more than N - K seeds have
-missed the target (K of N can no longer reach it: a candidate that has failed trains no
-further) and exits with status 1 (a queue goes on to the candidate's next task only where it
-held); `--first` trains the seeds that failed under other defaults first, so that a candidate
-that does not fix them stops early.
+never trains a finished seed again: seeds already in the committed results for the same model,
+task, budget, defaults and CPU are not trained again (a later session, on a new machine without
+this one's study, trains only the seeds still missing). `--need K` stops the run once more than
+N - K seeds have missed the target (K of N can no longer reach it: a candidate that has failed
+trains no further) and exits with status 1 (a queue goes on to the candidate's next task only
+where it held); `--first` trains the seeds that failed under other defaults first, so that a
+candidate that does not fix them stops early.
 `--collect` only writes the results of the seeds finished so far (while the study runs
 elsewhere). Each trial evaluates every 100k steps (5 episodes, 10 for remote control, as the
 paper) and stops at 90% success (`train.stop_at`).
