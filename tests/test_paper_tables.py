@@ -114,3 +114,9 @@ def test_findings_table_names_each_configuration_and_its_seeds():
     assert "| sq 0.10 ± 0.00 (2 seeds) |" in alone  # bonus 8 lines are not distance alone
     tracking = next(r for r in rows if r.startswith("| tracking"))
     assert tracking.endswith("| not run yet | bonus 0.5 0.81 ± 0.02 (2 seeds) |")
+
+
+def test_readme_shows_the_findings_of_the_committed_results():
+    lines = [json.loads(s) for s in paper_tables.RESULTS.read_text().splitlines() if s]
+    readme = (paper_tables.REPO / "README.md").read_text()
+    assert paper_tables.findings_table(lines) in readme, "run paper_tables.py --findings"
