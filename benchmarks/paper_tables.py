@@ -151,6 +151,11 @@ def findings_table(lines: list[dict[str, Any]]) -> str:
     return "\n".join(rows)
 
 
+def read_lines(path: Path) -> list[dict[str, Any]]:
+    """The lines of a results file ([] when there is none yet)."""
+    return [json.loads(s) for s in path.read_text().splitlines() if s] if path.exists() else []
+
+
 def key(line: dict[str, Any]) -> tuple[str, str, str]:
     return (line["model"], line["task"], json.dumps(line["reward"], sort_keys=True))
 
@@ -159,7 +164,7 @@ def merge(path: Path, lines: list[dict[str, Any]]) -> None:
     """Replace the lines of the same (model, task, reward), keep the others (tables collected
     from another storage)."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    old = [json.loads(s) for s in path.read_text().splitlines() if s] if path.exists() else []
+    old = read_lines(path)
     new = {key(line) for line in lines}
     kept = [line for line in old if key(line) not in new] + lines
     kept.sort(key=lambda x: (MODELS.index(x["model"]), TASKS.index(x["task"]), key(x)[2]))
@@ -180,7 +185,7 @@ def main() -> None:
     )
     args = parser.parse_args()
     if args.findings:
-        print(findings_table([json.loads(s) for s in RESULTS.read_text().splitlines() if s]))
+        print(findings_table(read_lines(RESULTS)))
         return
     tables = [(m, t) for m in args.models for t in args.tasks]
     if args.run:

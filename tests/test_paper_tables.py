@@ -117,6 +117,6 @@ def test_findings_table_names_each_configuration_and_its_seeds():
 
 
 def test_readme_shows_the_findings_of_the_committed_results():
-    lines = [json.loads(s) for s in paper_tables.RESULTS.read_text().splitlines() if s]
+    lines = paper_tables.read_lines(paper_tables.RESULTS)
     readme = (paper_tables.REPO / "README.md").read_text()
     assert paper_tables.findings_table(lines) in readme, "run paper_tables.py --findings"
