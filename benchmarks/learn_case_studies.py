@@ -74,6 +74,12 @@ STOP_AT_MISTAKE = False
 # does while the other one types (keys after the other hand's key: 91 instead of 123 of 968
 # mistyped at 2M steps)
 REST_BETWEEN_KEYS = 1.0
+PRACTICE = {
+    "keys_per_episode": KEYS_PER_EPISODE,
+    "keyboard_jitter": KEYBOARD_JITTER,
+    "stop_at_mistake": STOP_AT_MISTAKE,
+    "rest_between_keys": REST_BETWEEN_KEYS,
+}
 ROOT = Path(__file__).resolve().parent
 STATE = ROOT.parent / "runs" / "bench"
 BUDGET = {"typing": {"arm": 2_000_000, "mobl26": 3_000_000}, "remote_control": 5_000_000}
@@ -159,14 +165,8 @@ def learn_typing(
 
     torch.set_num_threads(1)
     config = RewardConfig(distance_kind="exponential", **reward)
-    practice = {
-        "keys_per_episode": KEYS_PER_EPISODE,
-        "keyboard_jitter": KEYBOARD_JITTER,
-        "stop_at_mistake": STOP_AT_MISTAKE,
-        "rest_between_keys": REST_BETWEEN_KEYS,
-    }
     venv = BatchedVecEnv(
-        "typing", declared_n_envs(arm), model=arm, reward=config, seed=seed * 1000, **practice
+        "typing", declared_n_envs(arm), model=arm, reward=config, seed=seed * 1000, **PRACTICE
     )
 
     def evaluate(model) -> list:
@@ -187,7 +187,17 @@ def learn_typing(
         "reached_target": curve[-1][1] <= CER_TARGET,
         "curve": curve,
         "defaults": model_defaults(arm),
+        "practice": PRACTICE,
     }
+
+
+def kept(out: dict, task: str, name: str, seed: int, arm: str) -> bool:
+    """Whether the results hold this run under the model's defaults now (and, for typing,
+    today's practice: runs from before practice ended as a truncation have none recorded)."""
+    from learn_core_tasks import kept_run  # beside this script
+
+    run = kept_run(out, result_key(task, name), seed, arm)
+    return run is not None and (task != "typing" or run.get("practice") == PRACTICE)
 
 
 def learn_remote_control(
@@ -292,12 +302,10 @@ def main() -> None:
                 choices = ", ".join(tables[task])
                 raise SystemExit(f"--rewards {name!r} for {task}: choose from {choices}")
     seeds = args.seed if args.seed is not None else list(range(args.seeds))
-    from learn_core_tasks import kept_run  # beside this script
-
     path = results_path(args.model)
     out = json.loads(path.read_text()) if path.exists() else {}
     every = [(task, name, seed) for task in tasks for name in names for seed in seeds]
-    jobs = [job for job in every if not kept_run(out, result_key(*job[:2]), job[2], args.model)]
+    jobs = [job for job in every if not kept(out, *job, args.model)]
     for task, name, seed in (job for job in every if job not in jobs):
         print(f"{result_key(task, name)} seed {seed}: kept from the results (the same defaults)")
     with ProcessPoolExecutor(args.workers) as pool:

@@ -182,6 +182,11 @@ def test_chained_practice_can_go_on_after_a_mistake_as_phrase_typing_does():
     assert sim.trial_index[0] == 2
     bonus = [info["reward_terms"]["bonus"] for *_, info in steps]
     assert bonus.count(sim.reward_config.bonus_weight) == 1  # the correct press, once
+    # the last press ends the practice as a truncation: typing would go on, so ending it
+    # (with wrong presses) must not look like a way out of the distance cost
+    wrong = next(KEYS[k] for k in sim.own_keys if k != sim.target[0])
+    *_, (_, _, terminated, truncated, info) = push(env, wrong, 6.0)
+    assert truncated and not terminated and "episode_metrics" in info
 
 
 def test_practice_can_rest_the_arm_between_keys_as_the_idle_hand_does():
