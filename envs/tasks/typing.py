@@ -286,7 +286,7 @@ class TypingSim(TaskSim):
                 # a press ends the episode in a true terminal state; a time-out truncates it,
                 # and so does every end of practice that goes on after a mistake: phrase
                 # typing goes on there, and as a terminal state the end stopped the distance
-                # cost (mobl26 learned to press 5 wrong keys within 1.5 s, CER 0.93 at 1.75M)
+                # cost (mobl26 learned to press 5 wrong keys within 2 s, CER 0.93 at 1.75M)
                 going_on = not self.phrase_mode and not self.stop_at_mistake
                 self.terminal[i] = self.finished[i] and not timeout[i] and not going_on
                 if self.rest_max and not self.phrase_mode and not self.finished[i]:

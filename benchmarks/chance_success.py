@@ -1,0 +1,88 @@
+"""How often an untrained policy's exploration completes a trial by chance, per model and task.
+
+    python benchmarks/chance_success.py [--models arm mobl26] [--tasks choice_reaction pointing]
+        [--episodes 32] [--json]
+
+The policy is PPO's as `sweeper.trial.default_ppo` builds it for the model (seed 0, the model's
+batched envs), sampled as in its first rollouts (its exploration noise included; the reward,
+bonus 8 alone, does not change the actions). Per model and task, over `--episodes` episodes:
+the share of trials completed and, for choice reaction, the share of trials with a press of
+another button. It tells whether a bonus alone can be found without a distance term to guide
+the search (the README's "where `arm` differs"). Each (model, task) replaces its line of
+`benchmarks/results/chance_success.json` (one JSON object per line).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+from pathlib import Path
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import numpy as np
+import torch
+
+RESULTS = Path(__file__).resolve().parent / "results" / "chance_success.json"
+
+
+def chance_success(model: str, task: str, episodes: int) -> dict:
+    """The untrained policy's trials over `episodes` episodes of `task` on `model`."""
+    from envs.model_declarations import declared_n_envs
+    from envs.rewards import RewardConfig
+    from envs.vector import BatchedVecEnv
+    from sweeper.trial import default_ppo
+
+    reward = RewardConfig(bonus_weight=8.0, distance_weight=0.0)
+    venv = BatchedVecEnv(task, declared_n_envs(model), model=model, reward=reward, seed=0)
+    policy = default_ppo(model, venv, seed=0)
+    obs, ends = venv.reset(), []
+    while len(ends) < episodes:
+        actions, _ = policy.predict(obs, deterministic=False)
+        obs, _, dones, infos = venv.step(actions)
+        ends += [infos[i] for i in np.flatnonzero(dones)]
+    ends = ends[:episodes]
+    line = {
+        "model": model,
+        "task": task,
+        "episodes": episodes,
+        "success_rate": float(np.mean([e["episode_metrics"]["success_rate"] for e in ends])),
+    }
+    if task == "choice_reaction":
+        wrong = [e["episode_diagnostics"]["wrong_presses"] for e in ends]
+        line["wrong_presses"] = float(np.mean(wrong))
+    return line
+
+
+def merge(lines: list[dict]) -> None:
+    """Replace the stored lines of the same (model, task) by `lines`."""
+    new = {(line["model"], line["task"]): line for line in lines}
+    old = [json.loads(s) for s in RESULTS.read_text().splitlines()] if RESULTS.exists() else []
+    kept = [line for line in old if (line["model"], line["task"]) not in new]
+    RESULTS.write_text("".join(json.dumps(line) + "\n" for line in kept + list(new.values())))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--models", nargs="+", default=["arm", "mobl26"])
+    parser.add_argument("--tasks", nargs="+", default=["choice_reaction", "pointing"])
+    parser.add_argument("--episodes", type=int, default=32)
+    parser.add_argument("--json", action="store_true", help="print the lines as JSON")
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    lines = [chance_success(m, t, args.episodes) for m in args.models for t in args.tasks]
+    merge(lines)
+    for line in lines:
+        if args.json:
+            print(json.dumps(line))
+        else:
+            extra = f", wrong press {line['wrong_presses']:.3f}" if "wrong_presses" in line else ""
+            print(
+                f"{line['model']:7} {line['task']:15} {line['episodes']} episodes: trials "
+                f"completed {line['success_rate']:.3f}{extra}"
+            )
+
+
+if __name__ == "__main__":
+    main()
