@@ -3,6 +3,7 @@
     python benchmarks/learn_case_studies.py [--model arm|mobl26] [--json]
         [--tasks typing,remote_control] [--rewards distance+bonus,distance,bonus,...]
         [--seeds N | --seed K ...] [--budget STEPS] [--remote-budget STEPS]
+        [--hyperparameters '{"ent_coef": 0.01}']
 
 Typing: PPO (the model's batched envs and defaults from `sweeper.trial.default_ppo`) trains
 the right hand on its half of the keyboard with the paper's reward (exponential distance w=1 +
@@ -24,7 +25,8 @@ Each finished (task and reward, seed) is merged into
 per seed; seeds run in parallel, one per core. A run in progress saves its model and curve
 after every evaluation under `runs/bench/` and continues from there when started again under
 the same defaults; each run records the defaults it trained with, and a run the results hold
-under the model's defaults now is not trained again.
+under the model's defaults now is not trained again. `--hyperparameters` (JSON over the model's
+PPO defaults) trains and stores runs apart: under the key followed by the JSON.
 """
 
 from __future__ import annotations
@@ -90,14 +92,16 @@ def results_path(model: str) -> Path:
     return ROOT / "results" / f"learn_case_studies{suffix}.json"
 
 
-def training_chunks(budget: int, eval_every: int, arm: str = "arm") -> list[int]:
+def training_chunks(
+    budget: int, eval_every: int, arm: str = "arm", hyperparameters: dict | None = None
+) -> list[int]:
     """Steps to train before each evaluation: whole PPO rollouts (n_envs x n_steps), about
     `eval_every` each, the last ending at the last whole rollout within the budget (250,000
     and 2M: evaluations every 249,856 steps, the 8th at 1,998,848)."""
-    from envs.model_declarations import declared_n_envs
-    from sweeper.trial import ppo_defaults
+    from sweeper.trial import model_defaults
 
-    rollout = declared_n_envs(arm) * ppo_defaults(arm)["n_steps"]
+    defaults = model_defaults(arm, hyperparameters)
+    rollout = defaults["n_envs"] * defaults["n_steps"]
     every, total = max(1, eval_every // rollout), budget // rollout
     if total < 1:
         raise SystemExit(f"--budget {budget}: at least one rollout of {rollout} steps")
@@ -119,10 +123,13 @@ def typing_cer(
     return edits / sum(len(p) for p in phrases), typed
 
 
-def resumable_training(state: Path, venv, arm: str, seed: int, chunks: list[int], evaluate, done):
-    """Train chunk by chunk with `evaluate(model) -> curve point` after each, until `done(point)`
-    or the last chunk; the model and its progress (curve, training seconds) are saved under
-    `state` after every evaluation, and a rerun continues from them."""
+def resumable_training(
+    state: Path, venv, arm: str, seed: int, hyper: dict, chunks: list[int], evaluate, done
+):
+    """Train (the model's PPO defaults, `hyper` over them) chunk by chunk with
+    `evaluate(model) -> curve point` after each, until `done(point)` or the last chunk; the
+    model and its progress (curve, training seconds) are saved under `state` after every
+    evaluation, and a rerun continues from them."""
     from stable_baselines3 import PPO
 
     from sweeper.trial import default_ppo, learn, without_log_files
@@ -132,7 +139,7 @@ def resumable_training(state: Path, venv, arm: str, seed: int, chunks: list[int]
         progress = json.loads((state / "progress.json").read_text())
         print(f"  {state.name}: continuing at {model.num_timesteps}", flush=True)
     else:
-        model = default_ppo(arm, venv, seed)
+        model = default_ppo(arm, venv, seed, hyper)
         progress = {"train_s": 0.0, "curve": []}
     end = 0
     for chunk in chunks:
@@ -153,7 +160,7 @@ def resumable_training(state: Path, venv, arm: str, seed: int, chunks: list[int]
 
 
 def learn_typing(
-    arm: str, reward: dict, budget: int, eval_every: int, seed: int, state: Path
+    arm: str, reward: dict, budget: int, eval_every: int, seed: int, hyper: dict, state: Path
 ) -> dict:
     import torch
 
@@ -174,9 +181,9 @@ def learn_typing(
         print(f"  {EVAL_PHRASES[0]!r} -> {typed[0]!r}", flush=True)
         return [model.num_timesteps, round(cer, 4)]
 
-    chunks = training_chunks(budget, eval_every, arm)
+    chunks = training_chunks(budget, eval_every, arm, hyper)
     model, progress = resumable_training(
-        state, venv, arm, seed, chunks, evaluate, lambda point: point[1] <= CER_TARGET
+        state, venv, arm, seed, hyper, chunks, evaluate, lambda point: point[1] <= CER_TARGET
     )
     curve = progress["curve"]
     return {
@@ -186,22 +193,30 @@ def learn_typing(
         "wall_s": round(progress["train_s"], 1),
         "reached_target": curve[-1][1] <= CER_TARGET,
         "curve": curve,
-        "defaults": model_defaults(arm),
+        "defaults": model_defaults(arm, hyper),
         "practice": PRACTICE,
     }
 
 
-def kept(out: dict, task: str, name: str, seed: int, arm: str) -> bool:
-    """Whether the results hold this run under the model's defaults now (and, for typing,
-    today's practice: runs from before practice ended as a truncation have none recorded)."""
+def kept(out: dict, task: str, name: str, seed: int, arm: str, hyper: dict) -> bool:
+    """Whether the results hold this run under the model's defaults now, `hyper` over them
+    (and, for typing, today's practice: runs from before practice ended as a truncation have
+    none recorded)."""
     from learn_core_tasks import kept_run  # beside this script
 
-    run = kept_run(out, result_key(task, name), seed, arm)
+    run = kept_run(out, result_key(task, name, hyper), seed, arm, hyper)
     return run is not None and (task != "typing" or run.get("practice") == PRACTICE)
 
 
 def learn_remote_control(
-    arm: str, reward: dict, task_kwargs: dict, budget: int, eval_every: int, seed: int, state: Path
+    arm: str,
+    reward: dict,
+    task_kwargs: dict,
+    budget: int,
+    eval_every: int,
+    seed: int,
+    hyper: dict,
+    state: Path,
 ) -> dict:
     import torch
 
@@ -228,9 +243,9 @@ def learn_remote_control(
         metrics = evaluate_policy(model, eval_env, 10, 12345)["metrics"]
         return [model.num_timesteps, metrics["success_rate"], metrics["mean_distance"]]
 
-    chunks = training_chunks(budget, eval_every, arm)
+    chunks = training_chunks(budget, eval_every, arm, hyper)
     model, progress = resumable_training(
-        state, venv, arm, seed, chunks, evaluate, lambda point: point[1] >= 1.0
+        state, venv, arm, seed, hyper, chunks, evaluate, lambda point: point[1] >= 1.0
     )
     curve = progress["curve"]
     return {
@@ -240,7 +255,7 @@ def learn_remote_control(
         "steps": int(model.num_timesteps),
         "wall_s": round(progress["train_s"], 1),
         "curve": curve,
-        "defaults": model_defaults(arm),
+        "defaults": model_defaults(arm, hyper),
     }
 
 
@@ -248,19 +263,22 @@ def run_job(arm: str, task: str, name: str, seed: int, args: argparse.Namespace)
     """One (task, reward, seed): its run, continued from its saved state when there is one."""
     from learn_core_tasks import state_folder  # beside this script
 
-    state = state_folder(f"case_{arm}_{task}_{name}_{seed}", arm)
+    hyper = args.hyperparameters
+    state = state_folder(f"case_{arm}_{task}_{name}_{seed}", arm, hyper)
     if task == "typing":
         budget = args.budget or BUDGET["typing"].get(arm, BUDGET["typing"]["mobl26"])
         reward = TYPING_REWARDS[name]
-        return learn_typing(arm, reward, budget, args.eval_every, seed, state)
+        return learn_typing(arm, reward, budget, args.eval_every, seed, hyper, state)
     reward, kwargs = REMOTE_REWARDS[name]
     budget = args.remote_budget or BUDGET["remote_control"]
-    return learn_remote_control(arm, reward, kwargs, budget, args.eval_every, seed, state)
+    return learn_remote_control(arm, reward, kwargs, budget, args.eval_every, seed, hyper, state)
 
 
-def result_key(task: str, name: str) -> str:
-    """Where a task and reward's runs are stored: distance + bonus under the task's name."""
-    return task if name == "distance+bonus" else f"{task}_{name}"
+def result_key(task: str, name: str, hyper: dict | None = None) -> str:
+    """Where a task and reward's runs are stored: distance + bonus under the task's name, and
+    runs under other PPO hyperparameters with them after it (`typing {"ent_coef":0.01}`)."""
+    key = task if name == "distance+bonus" else f"{task}_{name}"
+    return f"{key} {json.dumps(hyper, sort_keys=True, separators=(',', ':'))}" if hyper else key
 
 
 def merge(path: Path, key: str, run: dict) -> dict:
@@ -291,6 +309,12 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=1, help="seeds 0..N-1")
     ap.add_argument("--seed", type=int, action="append", help="only these seeds")
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    ap.add_argument(
+        "--hyperparameters",
+        type=json.loads,
+        default={},
+        help="JSON over the model's PPO defaults (runs stored apart, under the key and the JSON)",
+    )
     args = ap.parse_args()
     tables = {"typing": TYPING_REWARDS, "remote_control": REMOTE_REWARDS}
     tasks, names = args.tasks.split(","), args.rewards.split(",")
@@ -305,14 +329,16 @@ def main() -> None:
     path = results_path(args.model)
     out = json.loads(path.read_text()) if path.exists() else {}
     every = [(task, name, seed) for task in tasks for name in names for seed in seeds]
-    jobs = [job for job in every if not kept(out, *job, args.model)]
+    hyper = args.hyperparameters
+    jobs = [job for job in every if not kept(out, *job, args.model, hyper)]
     for task, name, seed in (job for job in every if job not in jobs):
-        print(f"{result_key(task, name)} seed {seed}: kept from the results (the same defaults)")
+        key = result_key(task, name, hyper)
+        print(f"{key} seed {seed}: kept from the results (the same defaults)")
     with ProcessPoolExecutor(args.workers) as pool:
         futures = {job: pool.submit(run_job, args.model, *job, args) for job in jobs}
         for (task, name, _), future in futures.items():  # merged as each finishes
-            out = merge(path, result_key(task, name), future.result())
-    keys = [result_key(t, n) for t in tasks for n in names]
+            out = merge(path, result_key(task, name, hyper), future.result())
+    keys = [result_key(t, n, hyper) for t in tasks for n in names]
     if args.json:
         print(json.dumps({k: out[k] for k in keys}))
         return

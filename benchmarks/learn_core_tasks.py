@@ -47,12 +47,14 @@ def results_path(model: str) -> Path:
     return ROOT / "results" / f"learn_core_tasks{suffix}.json"
 
 
-def state_folder(name: str, arm: str) -> Path:
+def state_folder(name: str, arm: str, hyperparameters: dict | None = None) -> Path:
     """Where a run in progress checkpoints: named after the run and a digest of the model's
-    defaults, so that a run under other defaults starts afresh instead of continuing it."""
+    defaults (`hyperparameters` over them), so that a run under other defaults starts afresh
+    instead of continuing it."""
     from sweeper.trial import model_defaults
 
-    digest = hashlib.sha256(json.dumps(model_defaults(arm), sort_keys=True).encode())
+    defaults = model_defaults(arm, hyperparameters)
+    digest = hashlib.sha256(json.dumps(defaults, sort_keys=True).encode())
     return STATE / f"{name}_{digest.hexdigest()[:8]}"
 
 
@@ -129,14 +131,17 @@ def run_seed(arm: str, task: str, seed: int, eval_every: int) -> dict:
     }
 
 
-def kept_run(out: dict, key: str, seed: int, arm: str) -> dict | None:
-    """The stored run of (`key`, `seed`) when it trained under the model's defaults now (the
-    benchmark started again does not train it again); None otherwise."""
+def kept_run(
+    out: dict, key: str, seed: int, arm: str, hyperparameters: dict | None = None
+) -> dict | None:
+    """The stored run of (`key`, `seed`) when it trained under the model's defaults now
+    (`hyperparameters` over them; the benchmark started again does not train it again); None
+    otherwise."""
     from sweeper.trial import model_defaults
 
     runs = out.get(key, {}).get("runs", [])
     run = next((r for r in runs if r["seed"] == seed), None)
-    return run if run and run.get("defaults") == model_defaults(arm) else None
+    return run if run and run.get("defaults") == model_defaults(arm, hyperparameters) else None
 
 
 def median_or_none(values: list) -> float | None:

@@ -137,20 +137,26 @@ def algorithm_kwargs(spec: SweepSpec) -> dict[str, Any]:
     return with_normalizer(kwargs, how, spec.task)
 
 
-def model_defaults(model: Any) -> dict[str, Any]:
+def model_defaults(model: Any, hyperparameters: dict[str, Any] | None = None) -> dict[str, Any]:
     """What `default_ppo` trains a model with, for a benchmark's record: PPO's
-    hyperparameters, the observation normalisation and the number of envs it declares."""
+    hyperparameters (`hyperparameters` over the model's), the observation normalisation and
+    the number of envs it declares."""
     return {
         **ppo_defaults(model),
+        **(hyperparameters or {}),
         "normalize_observations": declared_normalization(model),
         "n_envs": declared_n_envs(model),
     }
 
 
-def default_ppo(model: Any, venv: BatchedVecEnv, seed: int) -> PPO:
-    """PPO with a model's defaults (its normalisation included) and no log files, for the
-    benchmarks and tests that train without a sweep; train it with `learn`."""
-    kwargs = with_normalizer(ppo_defaults(model), declared_normalization(model), venv.task)
+def default_ppo(
+    model: Any, venv: BatchedVecEnv, seed: int, hyperparameters: dict[str, Any] | None = None
+) -> PPO:
+    """PPO with a model's defaults (its normalisation included; `hyperparameters` over its
+    PPO defaults) and no log files, for the benchmarks and tests that train without a sweep;
+    train it with `learn`."""
+    ppo = {**ppo_defaults(model), **(hyperparameters or {})}
+    kwargs = with_normalizer(ppo, declared_normalization(model), venv.task)
     return without_log_files(PPO("MlpPolicy", venv, seed=seed, verbose=0, **kwargs))
 
 

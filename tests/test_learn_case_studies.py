@@ -1,0 +1,20 @@
+"""benchmarks/learn_case_studies.py: where runs are stored and when they are evaluated."""
+
+from __future__ import annotations
+
+from tests.helpers.benchmark_module import benchmark_module
+
+learn_case_studies = benchmark_module("learn_case_studies")
+
+
+def test_runs_under_other_hyperparameters_are_stored_apart_from_the_defaults_runs():
+    key = learn_case_studies.result_key
+    assert key("typing", "distance+bonus") == "typing"
+    assert key("remote_control", "bonus") == "remote_control_bonus"
+    assert key("typing", "distance+bonus", {"ent_coef": 0.01}) == 'typing {"ent_coef":0.01}'
+
+
+def test_evaluations_fall_on_whole_rollouts_of_the_hyperparameters_trained_with():
+    chunks = learn_case_studies.training_chunks
+    assert chunks(2_000_000, 250_000) == [249_856] * 8  # arm: 16 envs x 256 steps
+    assert chunks(1_000_000, 250_000, "arm", {"n_steps": 1024}) == [245_760] * 4 + [16_384]
