@@ -23,6 +23,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np
 import torch
+from results_file import replace_lines  # beside this script
 
 RESULTS = Path(__file__).resolve().parent / "results" / "chance_success.json"
 
@@ -55,14 +56,6 @@ def chance_success(model: str, task: str, episodes: int) -> dict:
     return line
 
 
-def merge(lines: list[dict]) -> None:
-    """Replace the stored lines of the same (model, task) by `lines`."""
-    new = {(line["model"], line["task"]): line for line in lines}
-    old = [json.loads(s) for s in RESULTS.read_text().splitlines()] if RESULTS.exists() else []
-    kept = [line for line in old if (line["model"], line["task"]) not in new]
-    RESULTS.write_text("".join(json.dumps(line) + "\n" for line in kept + list(new.values())))
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--models", nargs="+", default=["arm", "mobl26"])
@@ -72,7 +65,7 @@ def main() -> None:
     args = parser.parse_args()
     torch.set_num_threads(1)
     lines = [chance_success(m, t, args.episodes) for m in args.models for t in args.tasks]
-    merge(lines)
+    replace_lines(RESULTS, lines, key=lambda line: (line["model"], line["task"]))
     for line in lines:
         if args.json:
             print(json.dumps(line))

@@ -20,7 +20,6 @@ long benchmark's partial results can be read and committed while it runs).
 from __future__ import annotations
 
 import argparse
-import fcntl
 import hashlib
 import json
 import os
@@ -29,6 +28,8 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+from results_file import locked, write_whole  # noqa: E402 (beside this script)
 
 from envs.calibration import COEFFICIENTS  # noqa: E402
 
@@ -132,13 +133,9 @@ def stored_runs(path: Path = RUNS) -> list[dict]:
 
 def store(run: dict, path: Path = RUNS) -> None:
     """Add a finished run to the kept runs (under a lock: several invocations may run)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path.with_suffix(".lock"), "w") as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)
+    with locked(path):
         runs = [r for r in stored_runs(path) if key(r) != key(run)] + [run]
-        tmp = path.with_suffix(".tmp")
-        tmp.write_text(json.dumps(runs, indent=0) + "\n")
-        os.replace(tmp, path)
+        write_whole(path, json.dumps(runs, indent=0) + "\n")
 
 
 def summary(model: str, runs: list[dict], steps: int) -> dict:

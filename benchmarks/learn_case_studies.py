@@ -32,12 +32,13 @@ PPO defaults) trains and stores runs apart: under the key followed by the JSON.
 from __future__ import annotations
 
 import argparse
-import fcntl
 import json
 import os
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
+
+from results_file import merge_runs  # beside this script
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
@@ -281,22 +282,6 @@ def result_key(task: str, name: str, hyper: dict | None = None) -> str:
     return f"{key} {json.dumps(hyper, sort_keys=True, separators=(',', ':'))}" if hyper else key
 
 
-def merge(path: Path, key: str, run: dict) -> dict:
-    """Add a run to the stored results under `key` (a seed run again replaces its earlier
-    run), under a lock: invocations side by side merge."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path.with_suffix(".lock"), "w") as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)
-        out = json.loads(path.read_text()) if path.exists() else {}
-        by_seed = {r["seed"]: r for r in out.get(key, {}).get("runs", [])}
-        by_seed[run["seed"]] = run
-        out[key] = {"runs": [by_seed[s] for s in sorted(by_seed)]}
-        tmp = path.with_suffix(".tmp")
-        tmp.write_text(json.dumps(out) + "\n")
-        os.replace(tmp, path)
-    return out
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", action="store_true")
@@ -337,7 +322,7 @@ def main() -> None:
     with ProcessPoolExecutor(args.workers) as pool:
         futures = {job: pool.submit(run_job, args.model, *job, args) for job in jobs}
         for (task, name, _), future in futures.items():  # merged as each finishes
-            out = merge(path, result_key(task, name, hyper), future.result())
+            out = merge_runs(path, result_key(task, name, hyper), [future.result()])
     keys = [result_key(t, n, hyper) for t in tasks for n in names]
     if args.json:
         print(json.dumps({k: out[k] for k in keys}))

@@ -20,7 +20,6 @@ again under the same defaults (hours-long mobl26 runs fit around interruptions).
 from __future__ import annotations
 
 import argparse
-import fcntl
 import hashlib
 import json
 import math
@@ -29,6 +28,8 @@ import statistics
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
+
+from results_file import merge_runs  # beside this script
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
@@ -155,28 +156,15 @@ def median_or_none(values: list) -> float | None:
     return None if None in pair else statistics.mean(pair)
 
 
-def merge(path: Path, task: str, runs: list[dict]) -> dict:
-    """Add runs to the stored results (a seed run again replaces its earlier run); runs of
-    other invocations beside this one merge under a lock."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path.with_suffix(".lock"), "w") as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)
-        return _merge_locked(path, task, runs)
-
-
-def _merge_locked(path: Path, task: str, runs: list[dict]) -> dict:
-    out = json.loads(path.read_text()) if path.exists() else {}
-    by_seed = {r["seed"]: r for r in out.get(task, {}).get("runs", [])}
-    by_seed.update({r["seed"]: r for r in runs})
-    task_runs = [by_seed[s] for s in sorted(by_seed)]
-    out[task] = {"runs": task_runs}
-    if task != "tracking":
-        out[task]["median_steps_to_90"] = median_or_none([r["steps_to_90"] for r in task_runs])
-        out[task]["median_wall_s_to_90"] = median_or_none([r["wall_s_to_90"] for r in task_runs])
-    tmp = path.with_suffix(".tmp")
-    tmp.write_text(json.dumps(out) + "\n")
-    os.replace(tmp, path)
-    return out
+def medians_to_90(task: str, runs: list[dict]) -> dict:
+    """A task's median steps and wall time to 90% success over its seeds (none for tracking,
+    which has no success)."""
+    if task == "tracking":
+        return {}
+    return {
+        "median_steps_to_90": median_or_none([r["steps_to_90"] for r in runs]),
+        "median_wall_s_to_90": median_or_none([r["wall_s_to_90"] for r in runs]),
+    }
 
 
 def main() -> None:
@@ -202,7 +190,7 @@ def main() -> None:
             job: pool.submit(run_seed, args.model, job[0], job[1], eval_every) for job in jobs
         }
         for (task, _), future in futures.items():  # merged as each finishes, in job order
-            out = merge(path, task, [future.result()])
+            out = merge_runs(path, task, [future.result()], medians_to_90)
     if args.json:
         print(json.dumps({t: out[t] for t in tasks}))
         return

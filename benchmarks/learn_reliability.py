@@ -30,10 +30,8 @@ seeds that reached 90% and their median steps (a seed that did not counts as slo
 from __future__ import annotations
 
 import argparse
-import fcntl
 import hashlib
 import json
-import os
 import signal
 import subprocess
 import sys
@@ -43,6 +41,7 @@ from pathlib import Path
 from typing import Any
 
 import yaml
+from results_file import read_lines, replace_lines  # beside this script
 
 ROOT = Path(__file__).resolve().parent
 RESULTS = ROOT / "results" / "learn_reliability.json"
@@ -176,8 +175,7 @@ def collect(name: str) -> list[dict[str, Any]]:
 def median_steps(values: list[int | None]) -> float | None:
     """The median, a seed that never reached the target counting as slower than every other
     (None when such a seed is the median)."""
-    sys.path.insert(0, str(ROOT))
-    from learn_core_tasks import median_or_none
+    from learn_core_tasks import median_or_none  # beside this script
 
     return median_or_none(values)
 
@@ -207,26 +205,13 @@ def recorded_runs(line: dict) -> dict[int, dict]:
     """The runs the committed results hold for this line (same model, task, budget, defaults
     and CPU), by seed: a later session (a new machine, without this one's study) trains only
     the seeds still missing."""
-    if not RUNS.exists():
-        return {}
-    for text in RUNS.read_text().splitlines():
-        if text and key(json.loads(text)) == key(line):
-            return {r["seed"]: r for r in json.loads(text)["runs"]}
-    return {}
+    stored = next((x for x in read_lines(RUNS) if key(x) == key(line)), {"runs": []})
+    return {r["seed"]: r for r in stored["runs"]}
 
 
 def merge(path: Path, line: dict) -> None:
-    """Replace the line of the same (model, task, budget, defaults, cpu) or add it, under a lock
-    (invocations side by side)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path.with_suffix(".lock"), "w") as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)
-        text = path.read_text() if path.exists() else ""
-        lines = [json.loads(s) for s in text.splitlines() if s]
-        lines = [x for x in lines if key(x) != key(line)] + [line]
-        tmp = path.with_suffix(".tmp")
-        tmp.write_text("".join(json.dumps(x) + "\n" for x in lines))
-        os.replace(tmp, path)
+    """Replace the line of the same (model, task, budget, defaults, cpu) or add it."""
+    replace_lines(path, [line], key)
 
 
 def training_order(seeds: int, done: dict[int, Any], first: list[int]) -> list[int]:

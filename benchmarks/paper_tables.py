@@ -25,6 +25,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from results_file import read_lines, replace_lines  # beside this script
+
 ROOT = Path(__file__).resolve().parent
 REPO = ROOT.parent
 STUDIES = REPO / "studies"
@@ -151,26 +153,18 @@ def findings_table(lines: list[dict[str, Any]]) -> str:
     return "\n".join(rows)
 
 
-def read_lines(path: Path) -> list[dict[str, Any]]:
-    """The lines of a results file ([] when there is none yet)."""
-    return [json.loads(s) for s in path.read_text().splitlines() if s] if path.exists() else []
-
-
 def key(line: dict[str, Any]) -> tuple[str, str, str]:
     return (line["model"], line["task"], json.dumps(line["reward"], sort_keys=True))
 
 
 def merge(path: Path, lines: list[dict[str, Any]]) -> None:
     """Replace the lines of the same (model, task, reward), keep the others (tables collected
-    from another storage)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    old = read_lines(path)
-    new = {key(line) for line in lines}
-    kept = [line for line in old if key(line) not in new] + lines
-    kept.sort(key=lambda x: (MODELS.index(x["model"]), TASKS.index(x["task"]), key(x)[2]))
-    tmp = path.with_suffix(".tmp")
-    tmp.write_text("".join(json.dumps(line) + "\n" for line in kept))
-    tmp.replace(path)
+    from another storage), in the order of the models and tasks."""
+
+    def order(x: dict[str, Any]) -> tuple:
+        return (MODELS.index(x["model"]), TASKS.index(x["task"]), key(x)[2])
+
+    replace_lines(path, lines, key, order)
 
 
 def main() -> None:

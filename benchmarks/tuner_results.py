@@ -3,14 +3,12 @@ its summary (the pooled medians the issue compares) and the README table made fr
 
 from __future__ import annotations
 
-import fcntl
 import json
-import os
 import statistics
-from collections.abc import Iterator
-from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
+
+from results_file import locked, write_whole  # beside this script
 
 METHODS = ("guideline", "random", "tpe")
 STARTS = ("no_bonus", "no_distance", "effort_dominates", "bonus_mismatched", "weak_distance")
@@ -19,14 +17,6 @@ STARTS = ("no_bonus", "no_distance", "effort_dominates", "bonus_mismatched", "we
 def shown(v: int | None) -> str:
     """A count of trainings, '—' for not within the budget."""
     return "—" if v is None else str(v)
-
-
-@contextmanager
-def locked(path: Path) -> Iterator[None]:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path.with_suffix(".lock"), "w") as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)
-        yield
 
 
 def read_results(path: Path, budget: int | None) -> dict[str, Any]:
@@ -89,9 +79,7 @@ def merge(path: Path, budget: int, unit: Any, result: dict[str, Any], settings: 
     with locked(path):
         out = read_results(path, budget)
         record(out, unit, result, settings)
-        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-        tmp.write_text(json.dumps(out, indent=1) + "\n")
-        os.replace(tmp, path)
+        write_whole(path, json.dumps(out, indent=1) + "\n")
 
 
 def sample_success(entry: dict[str, Any], miss: int) -> float | None:
