@@ -94,6 +94,10 @@ class TypingSim(TaskSim):
         self.offset = tuple(float(v) for v in keyboard_offset)
         self.hands, self.phrase_mode = hands, phrase
         self.stop_at_mistake = stop_at_mistake
+        # practice that goes on after a mistake ends as a truncation, as phrase typing goes on
+        # there: as a terminal state its end stopped the distance cost (mobl26 learned to press
+        # 5 wrong keys within 2 s, CER 0.93 at 1.75M)
+        self.practice_goes_on = not phrase and not stop_at_mistake
         self.rest_max = rest_between_keys
         if keys_per_episode > 1 and not phrase:  # chained keys: move on from the last press
             self.n_trials = keys_per_episode
@@ -284,11 +288,9 @@ class TypingSim(TaskSim):
                 if not self.phrase_mode and not success[i] and self.stop_at_mistake:
                     self.finished[i] = True  # practice: a mistake or a time-out ends it
                 # a press ends the episode in a true terminal state; a time-out truncates it,
-                # and so does every end of practice that goes on after a mistake: phrase
-                # typing goes on there, and as a terminal state the end stopped the distance
-                # cost (mobl26 learned to press 5 wrong keys within 2 s, CER 0.93 at 1.75M)
-                going_on = not self.phrase_mode and not self.stop_at_mistake
-                self.terminal[i] = self.finished[i] and not timeout[i] and not going_on
+                # and so does every end of practice that goes on after a mistake
+                ended = self.finished[i] and not timeout[i]
+                self.terminal[i] = ended and not self.practice_goes_on
                 if self.rest_max and not self.phrase_mode and not self.finished[i]:
                     self._rest(i)
         return StepOutcome(success.astype(float), d, np.maximum(d - 0.5 * self.pitch, 0.0), inside)
