@@ -32,6 +32,7 @@ PPO defaults) trains and stores runs apart: under the key followed by the JSON.
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import os
 import time
@@ -110,16 +111,17 @@ def training_chunks(
 
 
 def typing_cer(
-    model, phrases: list[str], hands: int = 2, arm: str = "arm"
+    model, phrases: list[str], hands: int = 2, arm: str = "arm", **options
 ) -> tuple[float, list[str]]:
-    """CER of typing `phrases` key by key (total edits / total length), and what was typed."""
+    """CER of typing `phrases` key by key (total edits / total length) on the typing task
+    with `options`, and what was typed."""
     from envs.phrases import levenshtein
     from envs.tasks.typing import type_phrases
 
     def policy(obs):
         return model.predict(obs, deterministic=True)[0]
 
-    typed = type_phrases(policy, phrases, hands, model=arm)
+    typed = type_phrases(policy, phrases, hands, model=arm, **options)
     edits = sum(levenshtein(t, p) for t, p in zip(typed, phrases))
     return edits / sum(len(p) for p in phrases), typed
 
@@ -161,7 +163,14 @@ def resumable_training(
 
 
 def learn_typing(
-    arm: str, reward: dict, budget: int, eval_every: int, seed: int, hyper: dict, state: Path
+    arm: str,
+    reward: dict,
+    budget: int,
+    eval_every: int,
+    seed: int,
+    hyper: dict,
+    options: dict,
+    state: Path,
 ) -> dict:
     import torch
 
@@ -174,11 +183,17 @@ def learn_typing(
     torch.set_num_threads(1)
     config = RewardConfig(distance_kind="exponential", **reward)
     venv = BatchedVecEnv(
-        "typing", declared_n_envs(arm), model=arm, reward=config, seed=seed * 1000, **PRACTICE
+        "typing",
+        declared_n_envs(arm),
+        model=arm,
+        reward=config,
+        seed=seed * 1000,
+        **PRACTICE,
+        **options,
     )
 
     def evaluate(model) -> list:
-        cer, typed = typing_cer(model, EVAL_PHRASES, arm=arm)
+        cer, typed = typing_cer(model, EVAL_PHRASES, arm=arm, **options)
         print(f"  {EVAL_PHRASES[0]!r} -> {typed[0]!r}", flush=True)
         return [model.num_timesteps, round(cer, 4)]
 
@@ -196,17 +211,20 @@ def learn_typing(
         "curve": curve,
         "defaults": model_defaults(arm, hyper),
         "practice": PRACTICE,
+        **({"options": options} if options else {}),
     }
 
 
-def kept(out: dict, task: str, name: str, seed: int, arm: str, hyper: dict) -> bool:
+def kept(out: dict, task: str, name: str, seed: int, arm: str, hyper: dict, options: dict) -> bool:
     """Whether the results hold this run under the model's defaults now, `hyper` over them
-    (and, for typing, today's practice: runs from before practice ended as a truncation have
-    none recorded)."""
+    (and, for typing, today's practice, under the same typing `options`: runs from before
+    practice ended as a truncation have none recorded)."""
     from learn_core_tasks import kept_run  # beside this script
 
-    run = kept_run(out, result_key(task, name, hyper), seed, arm, hyper)
-    return run is not None and (task != "typing" or run.get("practice") == PRACTICE)
+    run = kept_run(out, result_key(task, name, hyper, options), seed, arm, hyper)
+    if run is None or task != "typing":
+        return run is not None
+    return run.get("practice") == PRACTICE and run.get("options", {}) == options
 
 
 def learn_remote_control(
@@ -264,22 +282,34 @@ def run_job(arm: str, task: str, name: str, seed: int, args: argparse.Namespace)
     """One (task, reward, seed): its run, continued from its saved state when there is one."""
     from learn_core_tasks import state_folder  # beside this script
 
-    hyper = args.hyperparameters
-    state = state_folder(f"case_{arm}_{task}_{name}_{seed}", arm, hyper)
+    hyper, options = args.hyperparameters, task_options(task, args)
+    run = f"case_{arm}_{task}_{name}_{seed}"
+    if options:  # checkpoints apart from the default task's
+        run += "_" + hashlib.sha256(json.dumps(options, sort_keys=True).encode()).hexdigest()[:8]
+    state = state_folder(run, arm, hyper)
     if task == "typing":
         budget = args.budget or BUDGET["typing"].get(arm, BUDGET["typing"]["mobl26"])
         reward = TYPING_REWARDS[name]
-        return learn_typing(arm, reward, budget, args.eval_every, seed, hyper, state)
+        return learn_typing(arm, reward, budget, args.eval_every, seed, hyper, options, state)
     reward, kwargs = REMOTE_REWARDS[name]
     budget = args.remote_budget or BUDGET["remote_control"]
     return learn_remote_control(arm, reward, kwargs, budget, args.eval_every, seed, hyper, state)
 
 
-def result_key(task: str, name: str, hyper: dict | None = None) -> str:
+def task_options(task: str, args: argparse.Namespace) -> dict:
+    """The task options over the task's defaults that a run trains and is evaluated with."""
+    return args.typing_options if task == "typing" else {}
+
+
+def result_key(
+    task: str, name: str, hyper: dict | None = None, options: dict | None = None
+) -> str:
     """Where a task and reward's runs are stored: distance + bonus under the task's name, and
-    runs under other PPO hyperparameters with them after it (`typing {"ent_coef":0.01}`)."""
+    runs under other PPO hyperparameters or task options with them after it
+    (`typing {"ent_coef":0.01}`)."""
     key = task if name == "distance+bonus" else f"{task}_{name}"
-    return f"{key} {json.dumps(hyper, sort_keys=True, separators=(',', ':'))}" if hyper else key
+    other = {**(hyper or {}), **(options or {})}
+    return f"{key} {json.dumps(other, sort_keys=True, separators=(',', ':'))}" if other else key
 
 
 def main() -> None:
@@ -300,6 +330,13 @@ def main() -> None:
         default={},
         help="JSON over the model's PPO defaults (runs stored apart, under the key and the JSON)",
     )
+    ap.add_argument(
+        "--typing-options",
+        type=json.loads,
+        default={},
+        help="typing task options, in practice and phrases ('{\"start_over_home_row\": true}'); "
+        "runs stored apart as with --hyperparameters",
+    )
     args = ap.parse_args()
     tables = {"typing": TYPING_REWARDS, "remote_control": REMOTE_REWARDS}
     tasks, names = args.tasks.split(","), args.rewards.split(",")
@@ -315,15 +352,23 @@ def main() -> None:
     out = json.loads(path.read_text()) if path.exists() else {}
     every = [(task, name, seed) for task in tasks for name in names for seed in seeds]
     hyper = args.hyperparameters
-    jobs = [job for job in every if not kept(out, *job, args.model, hyper)]
+
+    def key_of(task: str, name: str) -> str:
+        return result_key(task, name, hyper, task_options(task, args))
+
+    jobs = [
+        (task, name, seed)
+        for task, name, seed in every
+        if not kept(out, task, name, seed, args.model, hyper, task_options(task, args))
+    ]
     for task, name, seed in (job for job in every if job not in jobs):
-        key = result_key(task, name, hyper)
+        key = key_of(task, name)
         print(f"{key} seed {seed}: kept from the results (the same defaults)")
     with ProcessPoolExecutor(args.workers) as pool:
         futures = {job: pool.submit(run_job, args.model, *job, args) for job in jobs}
         for (task, name, _), future in futures.items():  # merged as each finishes
-            out = merge_runs(path, result_key(task, name, hyper), [future.result()])
-    keys = [result_key(t, n, hyper) for t in tasks for n in names]
+            out = merge_runs(path, key_of(task, name), [future.result()])
+    keys = [key_of(t, n) for t in tasks for n in names]
     if args.json:
         print(json.dumps({k: out[k] for k in keys}))
         return

@@ -18,3 +18,9 @@ def test_evaluations_fall_on_whole_rollouts_of_the_hyperparameters_trained_with(
     chunks = learn_case_studies.training_chunks
     assert chunks(2_000_000, 250_000) == [249_856] * 8  # arm: 16 envs x 256 steps
     assert chunks(1_000_000, 250_000, "arm", {"n_steps": 1024}) == [245_760] * 4 + [16_384]
+
+
+def test_runs_under_other_typing_options_are_stored_apart():
+    key = learn_case_studies.result_key
+    home = {"start_over_home_row": True}
+    assert key("typing", "distance", {}, home) == 'typing_distance {"start_over_home_row":true}'

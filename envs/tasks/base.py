@@ -125,7 +125,8 @@ class TaskSim(EpisodeRecords):
         observed = ObservedArm.find(
             m, self.arm.end_effector, arm_joints, self.observed_muscles(), self.arm.shoulder
         )
-        self.start_pose_qpos = [observed.qpos]  # every arm starts in the model's start pose
+        self.start_pose_qpos = [observed.qpos]  # every arm starts in the start pose
+        self.start_qpos = self.arm.start_qpos  # the model's (None: its reference pose)
         work = [m.joint(j).dofadr[0] for j in self.arm.work_joints or arm_joints]
         self._bind_batch(n, nthread)
         self.effort = Effort(
@@ -249,10 +250,10 @@ class TaskSim(EpisodeRecords):
         """Reset the given simulations (all by default); returns the observations of all."""
         ids = np.arange(self.n) if ids is None else np.asarray(ids, dtype=int)
         self.batch.reset(ids, stage=mujoco.mjtStage.mjSTAGE_NONE)
-        if self.arm.start_qpos is not None:
+        if self.start_qpos is not None:
             for i in ids:
                 for arm_qpos in self.start_pose_qpos:
-                    self.qpos[i, arm_qpos] = self.arm.start_qpos
+                    self.qpos[i, arm_qpos] = self.start_qpos
         self.batch.forward(ids)
         self.effort.reset(ids, self.qacc, self.tau)
         tip = self.ee_xpos

@@ -85,6 +85,8 @@ TYPING = TaskDeclaration(
         "stop_at_mistake": "a wrong press or time-out ends a training episode",
         "rest_between_keys": "the arm rests for up to this before the next key (s, practice)",
         "keyboard_offset": "the keyboard's centre [forward, up] from the shoulder (m)",
+        "start_over_home_row": "episodes start with the fingertip 2 cm above j (the left "
+        "hand's mirrored), not in the model's start pose",
     },
     goal="the target key (its position is observed) pushed past its activation depth (6 of 8 mm)",
     episode="one key, 3 s timeout; a wrong key ends it (`keys_per_episode: N` chains N keys; "

@@ -35,12 +35,14 @@ from envs.tasks.keyboard import (
     key_positions,
 )
 from envs.tasks.observation import ObservedArm, Proprioception
+from envs.tasks.posture import reaching_posture
 from envs.tasks.records import row_norm
 
 # the target key's offset from the fingertip is observed in units of 10 cm: in metres, the few
 # centimetres that tell the target from its neighbour were small inputs, and the policy learned
 # to aim more slowly (CER 0.145 instead of 0.113 at 2M steps, one seed)
 OFFSET_SCALE = 10.0
+HOME_HOVER = 0.02  # m: how high above j's top the fingertip starts (`start_over_home_row`)
 
 
 @dataclass(frozen=True)
@@ -78,6 +80,7 @@ class TypingSim(TaskSim):
         stop_at_mistake: bool = True,
         rest_between_keys: float = 0.0,
         keyboard_offset: tuple[float, float] = KEYBOARD_OFFSET,
+        start_over_home_row: bool = False,
         **kwargs: Any,
     ) -> None:
         _check_options(
@@ -119,6 +122,8 @@ class TypingSim(TaskSim):
         self.mocap_pos = self.batch.bind("mocap_pos")
         self.space_sites = np.array([m.site("space_right").id, m.site("space_left").id])
         self._hands_setup()
+        if start_over_home_row:  # the mirrored left arm takes the same joint angles
+            self.start_qpos = self._home_row_posture()
 
     # -------------------------------------------------------------------- the scene
     def build_scene(self, spec: mujoco.MjSpec) -> None:
@@ -170,6 +175,16 @@ class TypingSim(TaskSim):
         self.hand = self.hand_list[0]  # the observed and driven hand (see new_trial)
         self.active = np.zeros(self.n, dtype=int)
         self.excitation = np.zeros((self.n, len(self.muscles)))  # both hands' last actions
+
+    def _home_row_posture(self) -> np.ndarray:
+        """The right arm's joint angles that hold its fingertip `HOME_HOVER` above j's top."""
+        m = self.model
+        data = mujoco.MjData(m)
+        mujoco.mj_kinematics(m, data)
+        home = data.site_xpos[m.site("key_j_top").id] + [0.0, 0.0, HOME_HOVER]
+        arm = self.hand_list[0].proprioception.arm
+        qpos = np.arange(m.nq)[arm.qpos]
+        return reaching_posture(m, qpos, arm.end_effector, home)[qpos]
 
     def observed_muscles(self) -> np.ndarray:
         """The right hand's muscles (the first half with two hands)."""

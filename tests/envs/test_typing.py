@@ -284,3 +284,26 @@ def test_the_keyboard_can_be_placed_where_each_hand_reaches_every_key_it_types()
     assert closer["b"] > 0.03 and closer["v"] > 0.02
     with pytest.raises(EnvConfigError, match="keyboard_offset"):
         envs.make("typing", keyboard_offset=(-0.1, 0.0))
+
+
+@pytest.mark.parametrize("model", ["arm", "mobl26"])
+def test_typing_can_start_with_the_fingertip_over_the_home_row(model, request):
+    if model == "mobl26":  # its shoulder girdle follows the humerus (joint equalities)
+        request.getfixturevalue("mobl26_available")
+    env = envs.make("typing", model=model, hands=2, phrase=True, start_over_home_row=True)
+    env.sim.next_phrase = "j"
+    env.reset(seed=0)
+    sim, m = env.sim, env.sim.model
+    j_top = sim.site_xpos[0, m.site("key_j_top").id]
+    np.testing.assert_allclose(sim.ee_xpos[0], j_top + [0, 0, 0.02], atol=1e-3)
+    left_tip = sim.site_xpos[0, m.site("left_" + sim.arm.end_effector).id]
+    mid = sim.arm.midline_y
+    np.testing.assert_allclose(left_tip, sim.ee_xpos[0] * [1, -1, 1] + [0, 2 * mid, 0], atol=1e-5)
+    data = mujoco.MjData(m)  # a posture the model's constraints hold: no equality violated
+    data.qpos[:] = sim.qpos[0]
+    mujoco.mj_forward(m, data)
+    equality = data.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY
+    assert np.all(np.abs(data.efc_pos[equality]) < 1e-6)
+    default = envs.make("typing", model=model)
+    default.reset(seed=0)
+    assert default.sim.ee_xpos[0][2] < j_top[2] - 0.2  # by default: the hanging start pose
