@@ -3,7 +3,7 @@
     python benchmarks/learn_case_studies.py [--model arm|mobl26] [--json]
         [--tasks typing,remote_control] [--rewards distance+bonus,distance,bonus,...]
         [--seeds N | --seed K ...] [--budget STEPS] [--remote-budget STEPS]
-        [--hyperparameters '{"ent_coef": 0.01}']
+        [--hyperparameters '{"ent_coef": 0.01}'] [--typing-options '{"start_over_home_row": true}']
 
 Typing: PPO (the model's batched envs and defaults from `sweeper.trial.default_ppo`) trains
 the right hand on its half of the keyboard with the paper's reward (exponential distance w=1 +
@@ -26,7 +26,8 @@ per seed; seeds run in parallel, one per core. A run in progress saves its model
 after every evaluation under `runs/bench/` and continues from there when started again under
 the same defaults; each run records the defaults it trained with, and a run the results hold
 under the model's defaults now is not trained again. `--hyperparameters` (JSON over the model's
-PPO defaults) trains and stores runs apart: under the key followed by the JSON.
+PPO defaults) and `--typing-options` (typing task options, in practice and in the phrases)
+train and store runs apart: under the key followed by the JSON.
 """
 
 from __future__ import annotations
