@@ -304,6 +304,10 @@ def test_typing_can_start_with_the_fingertip_over_the_home_row(model, request):
     mujoco.mj_forward(m, data)
     equality = data.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY
     assert np.all(np.abs(data.efc_pos[equality]) < 1e-6)
+    start = sim.ee_xpos[0].copy()
+    for _ in range(2):  # relaxed, the arm sinks onto the keys; it is not flung away
+        env.step(np.zeros(env.action_space.shape))
+    assert np.linalg.norm(sim.ee_xpos[0] - start) < 0.04
     default = envs.make("typing", model=model)
     default.reset(seed=0)
     assert default.sim.ee_xpos[0][2] < j_top[2] - 0.2  # by default: the hanging start pose
