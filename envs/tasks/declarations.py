@@ -87,6 +87,8 @@ TYPING = TaskDeclaration(
         "keyboard_offset": "the keyboard's centre [forward, up] from the shoulder (m)",
         "start_over_home_row": "episodes start with the fingertip 2 cm above j (the left "
         "hand's mirrored), not in the model's start pose",
+        "retry_after_mistake": "a wrong press leaves the trial on until the target key is "
+        "pressed or times out (practice; phrases move on)",
     },
     goal="the target key (its position is observed) pushed past its activation depth (6 of 8 mm)",
     episode="one key, 3 s timeout; a wrong key ends it (`keys_per_episode: N` chains N keys; "

@@ -81,6 +81,7 @@ class TypingSim(TaskSim):
         rest_between_keys: float = 0.0,
         keyboard_offset: tuple[float, float] = KEYBOARD_OFFSET,
         start_over_home_row: bool = False,
+        retry_after_mistake: bool = False,
         **kwargs: Any,
     ) -> None:
         _check_options(
@@ -101,6 +102,10 @@ class TypingSim(TaskSim):
         # there: as a terminal state its end stopped the distance cost (mobl26 learned to press
         # 5 wrong keys within 2 s, CER 0.93 at 1.75M)
         self.practice_goes_on = not phrase and not stop_at_mistake
+        # the paper's trial: a wrong press changes nothing, the key is typed or times out (when
+        # a wrong press moved on, pressing at random drew new targets until one lay under the
+        # finger: mobl26 pressed every 3 steps, 3 of 47 presses right, at 750k steps)
+        self.retry = retry_after_mistake and not phrase
         self.rest_max = rest_between_keys
         if keys_per_episode > 1 and not phrase:  # chained keys: move on from the last press
             self.n_trials = keys_per_episode
@@ -113,6 +118,7 @@ class TypingSim(TaskSim):
         self.target = np.zeros(n, dtype=int)
         self.was_pressed = np.zeros((n, len(KEYS)), dtype=bool)
         self.typed: list[list[str]] = [[] for _ in range(n)]
+        self.trial_typed_from = np.zeros(n, dtype=int)  # where the trial's presses begin in typed
         self.phrases = [""] * n
         self.next_phrase: str | None = None  # set to type a given phrase on the next reset
         super().__init__(n, **kwargs)
@@ -214,6 +220,7 @@ class TypingSim(TaskSim):
         self.excitation[i] = 0.0
         self.was_pressed[i] = False
         self.typed[i] = []
+        self.trial_typed_from[i] = 0
         if self.phrase_mode:
             phrase = self.next_phrase
             if phrase is None:
@@ -294,10 +301,10 @@ class TypingSim(TaskSim):
         for i in (events.any(axis=1) | timeout).nonzero()[0].tolist():
             hit = np.flatnonzero(events[i])
             self.typed[i].extend(KEYS[k] for k in hit)
-            if success[i] or hit.size or timeout[i]:
-                self.end_trial(
-                    i, bool(success[i]), key=KEYS[self.target[i]], typed=[KEYS[k] for k in hit]
-                )
+            if success[i] or timeout[i] or (hit.size and not self.retry):
+                typed = self.typed[i][self.trial_typed_from[i] :]
+                self.trial_typed_from[i] = len(self.typed[i])
+                self.end_trial(i, bool(success[i]), key=KEYS[self.target[i]], typed=typed)
                 if self.phrase_mode and self.trial_index[i] >= len(self.phrases[i]):
                     self.finished[i] = True
                 if not self.phrase_mode and not success[i] and self.stop_at_mistake:
@@ -338,7 +345,7 @@ class TypingSim(TaskSim):
 
     def task_diagnostics(self, i: int) -> dict[str, Any]:
         trials = self.trials[i]
-        wrong = sum(bool(t["typed"]) and not t["success"] for t in trials)
+        wrong = sum(any(k != t["key"] for k in t["typed"]) for t in trials)
         return {
             "typed": "".join(self.typed[i]),
             "wrong_presses": wrong / max(len(trials), 1),

@@ -189,6 +189,23 @@ def test_chained_practice_can_go_on_after_a_mistake_as_phrase_typing_does():
     assert truncated and not terminated and "episode_metrics" in info
 
 
+def test_practice_can_leave_a_trial_on_after_a_wrong_press_as_the_paper_does():
+    env = envs.make("typing", retry_after_mistake=True)  # one key, a mistake would end it
+    env.reset(seed=0)
+    sim = env.sim
+    target = sim.target[0]
+    wrong = next(KEYS[k] for k in sim.own_keys if k != target)
+    steps = push(env, wrong, 6.0)
+    assert not any(term or trunc for _, _, term, trunc, _ in steps)
+    assert sim.trial_index[0] == 0 and sim.target[0] == target  # the same key, still on
+    *_, (_, _, terminated, _, info) = push(env, KEYS[target], 6.0)
+    assert terminated and info["episode_metrics"]["success_rate"] == 1.0
+    diagnostics = info["episode_diagnostics"]
+    assert diagnostics["typed"] == wrong + KEYS[target] and diagnostics["wrong_presses"] == 1.0
+    phrase = envs.make("typing", phrase=True, retry_after_mistake=True)
+    assert not phrase.sim.retry  # phrases move on after a wrong key, as typists do
+
+
 def test_practice_can_rest_the_arm_between_keys_as_the_idle_hand_does():
     env = envs.make("typing", keys_per_episode=3, rest_between_keys=1.0)
     env.reset(seed=0)
