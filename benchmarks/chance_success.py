@@ -8,7 +8,8 @@ batched envs), sampled as in its first rollouts (its exploration noise included;
 bonus 8 alone, does not change the actions). Per model and task, over `--episodes` episodes:
 the share of trials completed and, for choice reaction, the share of trials with a press of
 another button. It tells whether a bonus alone can be found without a distance term to guide
-the search (the README's "where `arm` differs"). Each (model, task) replaces its line of
+the search (the README's "where `arm` differs"; `--tasks typing`: one key per episode, as the
+paper's). Each (model, task) replaces its line of
 `benchmarks/results/chance_success.json` (one JSON object per line).
 """
 
