@@ -87,6 +87,9 @@ TYPING = TaskDeclaration(
         "keyboard_offset": "the keyboard's centre [forward, up] from the shoulder (m)",
         "start_over_home_row": "episodes start with the fingertip 2 cm above j (the left "
         "hand's mirrored), not in the model's start pose",
+        "start_at_near_edge": "episodes start with the fingertip over the keyboard's "
+        "near edge in j's line, 2 cm above the key tops' height (the left hand's mirrored; "
+        "beyond arm's reach)",
         "retry_after_mistake": "a wrong press leaves the trial on until the target key is "
         "pressed or times out (practice; phrases move on)",
     },

@@ -19,6 +19,7 @@ KEY_HEIGHT = 0.006  # half height of a key cap (m)
 # than the key cap's half width; at (0.40, -0.32) b was 4.7 cm and v 2.7 cm out of reach, and
 # seed 0 typed at CER 0.113 instead of 0.097); (0.45, -0.36) brings every key within reach
 KEYBOARD_OFFSET = (0.43, -0.35)
+KEYBOARD_HALF_DEPTH = 2.3  # the base's half depth (forward), in key pitches
 
 KeyPositions = dict[str, tuple[float, float, float]]  # key -> (x, y, half width in pitches)
 
@@ -61,7 +62,7 @@ def add_keyboard(
         name="keyboard_base",
         type=mujoco.mjtGeom.mjGEOM_BOX,
         pos=[0, 0, -0.02],
-        size=[2.3 * pitch, 5.6 * pitch, 0.01],
+        size=[KEYBOARD_HALF_DEPTH * pitch, 5.6 * pitch, 0.01],
         contype=0,
         conaffinity=2,
         rgba=[0.25, 0.25, 0.28, 1],

@@ -27,6 +27,7 @@ from envs.tasks.base import VEL_STAGE, Advance, Marker, StepOutcome, TaskSim
 from envs.tasks.declarations import TYPING
 from envs.tasks.env import HCIEnv
 from envs.tasks.keyboard import (
+    KEYBOARD_HALF_DEPTH,
     KEYBOARD_OFFSET,
     KEYS,
     SPACE_INDEX,
@@ -81,9 +82,15 @@ class TypingSim(TaskSim):
         rest_between_keys: float = 0.0,
         keyboard_offset: tuple[float, float] = KEYBOARD_OFFSET,
         start_over_home_row: bool = False,
+        start_at_near_edge: bool = False,
         retry_after_mistake: bool = False,
         **kwargs: Any,
     ) -> None:
+        if start_over_home_row and start_at_near_edge:
+            raise EnvConfigError(
+                "typing: start_over_home_row and start_at_near_edge are two start postures;"
+                " set one of them"
+            )
         _check_options(
             n,
             hands=hands,
@@ -128,8 +135,11 @@ class TypingSim(TaskSim):
         self.mocap_pos = self.batch.bind("mocap_pos")
         self.space_sites = np.array([m.site("space_right").id, m.site("space_left").id])
         self._hands_setup()
-        if start_over_home_row:  # the mirrored left arm takes the same joint angles
-            self.start_qpos = self._home_row_posture()
+        # the mirrored left arm takes the same joint angles
+        if start_over_home_row:
+            self.start_qpos = self._posture_above_j(at_near_edge=False)
+        elif start_at_near_edge:
+            self.start_qpos = self._posture_above_j(at_near_edge=True)
 
     # -------------------------------------------------------------------- the scene
     def build_scene(self, spec: mujoco.MjSpec) -> None:
@@ -182,12 +192,17 @@ class TypingSim(TaskSim):
         self.active = np.zeros(self.n, dtype=int)
         self.excitation = np.zeros((self.n, len(self.muscles)))  # both hands' last actions
 
-    def _home_row_posture(self) -> np.ndarray:
-        """The right arm's joint angles that hold its fingertip `HOME_HOVER` above j's top."""
+    def _posture_above_j(self, at_near_edge: bool) -> np.ndarray:
+        """The right arm's joint angles that hold its fingertip `HOME_HOVER` above the height
+        of j's top: over j, or in j's line over the keyboard's near edge (in the air before the
+        edge, every posture found for `mobl26` fell 12+ cm in 0.1 s; at the edge it sinks 3.6
+        cm onto it)."""
         m = self.model
         data = mujoco.MjData(m)
         mujoco.mj_kinematics(m, data)
         home = data.site_xpos[m.site("key_j_top").id] + [0.0, 0.0, HOME_HOVER]
+        if at_near_edge:
+            home[0] = self.keyboard_pos[0] - KEYBOARD_HALF_DEPTH * self.pitch
         arm = self.hand_list[0].proprioception.arm
         qpos = np.arange(m.nq)[arm.qpos]
         return reaching_posture(m, qpos, arm.end_effector, home)[qpos]

@@ -303,16 +303,26 @@ def test_the_keyboard_can_be_placed_where_each_hand_reaches_every_key_it_types()
         envs.make("typing", keyboard_offset=(-0.1, 0.0))
 
 
-@pytest.mark.parametrize("model", ["arm", "mobl26"])
-def test_typing_can_start_with_the_fingertip_over_the_home_row(model, request):
+@pytest.mark.parametrize(
+    "model, start",
+    [
+        ("arm", "start_over_home_row"),
+        ("mobl26", "start_over_home_row"),
+        ("mobl26", "start_at_near_edge"),
+    ],
+)
+def test_typing_can_start_with_the_fingertip_near_the_keys(model, start, request):
     if model == "mobl26":  # its shoulder girdle follows the humerus (joint equalities)
         request.getfixturevalue("mobl26_available")
-    env = envs.make("typing", model=model, hands=2, phrase=True, start_over_home_row=True)
+    env = envs.make("typing", model=model, hands=2, phrase=True, **{start: True})
     env.sim.next_phrase = "j"
     env.reset(seed=0)
     sim, m = env.sim, env.sim.model
     j_top = sim.site_xpos[0, m.site("key_j_top").id]
-    np.testing.assert_allclose(sim.ee_xpos[0], j_top + [0, 0, 0.02], atol=1e-3)
+    point = j_top + [0, 0, 0.02]
+    if start == "start_at_near_edge":  # over the near edge, in j's line
+        point[0] = sim.keyboard_pos[0] - 2.3 * sim.pitch
+    np.testing.assert_allclose(sim.ee_xpos[0], point, atol=1e-3)
     left_tip = sim.site_xpos[0, m.site("left_" + sim.arm.end_effector).id]
     mid = sim.arm.midline_y
     np.testing.assert_allclose(left_tip, sim.ee_xpos[0] * [1, -1, 1] + [0, 2 * mid, 0], atol=1e-5)
@@ -321,10 +331,18 @@ def test_typing_can_start_with_the_fingertip_over_the_home_row(model, request):
     mujoco.mj_forward(m, data)
     equality = data.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY
     assert np.all(np.abs(data.efc_pos[equality]) < 1e-6)
-    start = sim.ee_xpos[0].copy()
-    for _ in range(2):  # relaxed, the arm sinks onto the keys; it is not flung away
+    first = sim.ee_xpos[0].copy()
+    for _ in range(2):  # relaxed, the arm sinks (onto the keys); it is not flung away
         env.step(np.zeros(env.action_space.shape))
-    assert np.linalg.norm(sim.ee_xpos[0] - start) < 0.04
+    assert np.linalg.norm(sim.ee_xpos[0] - first) < 0.04
     default = envs.make("typing", model=model)
     default.reset(seed=0)
     assert default.sim.ee_xpos[0][2] < j_top[2] - 0.2  # by default: the hanging start pose
+
+
+def test_typing_takes_one_start_posture_that_the_arm_reaches():
+    with pytest.raises(EnvConfigError, match="set one of them"):
+        envs.make("typing", start_over_home_row=True, start_at_near_edge=True)
+    # arm's shoulder has no rotation: its fingertip does not come that near the body in j's line
+    with pytest.raises(EnvConfigError, match="no posture of the arm puts its fingertip at"):
+        envs.make("typing", model="arm", start_at_near_edge=True)
