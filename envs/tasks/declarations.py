@@ -113,6 +113,8 @@ REMOTE_CONTROL = TaskDeclaration(
         "target_half_width": "the target area's half width (m)",
         "joystick_distance_weight": "weight of the fingertip-knob distance (default: distance's)",
         "contact_bonus_weight": "weight of a bonus for touching the knob",
+        "joystick_axis": "the joystick tilts `sideways` (left-right) or `forward` (forward-"
+        "backward, the paper's gamepad); its tilt to the left or forward drives the car left",
     },
     goal="the car parked inside the target area, every step",
     episode="10 s, no early termination",

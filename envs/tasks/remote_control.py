@@ -1,8 +1,8 @@
 """Remote control: tilt a gamepad's joystick with the fingertip to park a toy car in a target.
 
-The joystick is a real lever on a sprung hinge (one axis, left-right) with a knob the fingertip
-pushes;
-its tilt drives a car along a rail in front of the body at a speed proportional to the tilt.
+The joystick is a real lever on a sprung hinge (one axis: left-right, or forward-backward as in
+the paper with `joystick_axis: forward`) with a knob the fingertip pushes; its tilt drives a car
+along a rail in front of the body at a speed proportional to the tilt.
 Success: the car is inside the target area at the end of the 10 s episode (no early
 termination; the bonus is earned in every step the car is inside). Reward: the car-target
 distance (weight `distance_weight`), the fingertip-joystick distance (its own weight,
@@ -26,6 +26,9 @@ from envs.tasks.records import row_norm
 
 KNOB_RADIUS = 0.02
 STICK_LENGTH = 0.07
+# the hinge's axis per `joystick_axis`: a positive tilt moves the knob to the user's left (+y)
+# or away from the body (+x)
+JOYSTICK_AXES = {"sideways": [-1.0, 0.0, 0.0], "forward": [0.0, 1.0, 0.0]}
 
 
 class RemoteControlSim(TaskSim):
@@ -46,8 +49,15 @@ class RemoteControlSim(TaskSim):
         target_half_width: float = 0.06,
         joystick_distance_weight: float | None = None,
         contact_bonus_weight: float = 0.0,
+        joystick_axis: str = "sideways",
         **kwargs: Any,
     ) -> None:
+        if joystick_axis not in JOYSTICK_AXES:
+            raise EnvConfigError(
+                f"remote_control: joystick_axis {joystick_axis!r} must be one of "
+                f"{sorted(JOYSTICK_AXES)}"
+            )
+        self.joystick_axis = joystick_axis
         for name, value in (
             ("max_tilt", max_tilt),
             ("car_speed", car_speed),
@@ -96,12 +106,12 @@ class RemoteControlSim(TaskSim):
             rgba=[0.15, 0.15, 0.18, 1],
         )
         stick = gamepad.add_body(name="joystick", pos=[0, 0, 0.015])
-        # tilting left/right (about -x: a positive angle moves the knob to +y, the user's
-        # left), so the fingertip can push it either way; a spring brings it back upright
+        # tilting one way or the other along its axis, so the fingertip can push it either
+        # way; a spring brings it back upright
         stick.add_joint(
             name="joystick",
             type=mujoco.mjtJoint.mjJNT_HINGE,
-            axis=[-1, 0, 0],
+            axis=JOYSTICK_AXES[self.joystick_axis],
             range=[-self.max_tilt, self.max_tilt],
             stiffness=0.4,
             damping=0.02,
@@ -142,7 +152,7 @@ class RemoteControlSim(TaskSim):
         self.car_curve[i] = []
 
     def tilt(self) -> np.ndarray:
-        """Joystick tilt in [-1, 1] (knob to the user's left positive)."""
+        """Joystick tilt in [-1, 1] (knob to the user's left, or forward, positive)."""
         return np.clip(self.qpos[:, self.tilt_qpos] / self.max_tilt, -1.0, 1.0)
 
     def task_observation(self, parts: tuple[np.ndarray, ...]) -> None:
@@ -155,7 +165,7 @@ class RemoteControlSim(TaskSim):
         time[:] = self.t * self.dt / self.episode_seconds
 
     def update(self, tip: np.ndarray, sensors: np.ndarray | None) -> StepOutcome:
-        # the car follows the knob: tilted left (+y) it drives left, right it drives right
+        # the car follows the knob: tilted left (+y) or forward it drives left, else right
         self.car_vel = self.car_speed * self.tilt()
         self.car = np.clip(self.car + self.car_vel * self.dt, -self.rail, self.rail)
         off = np.abs(self.car - self.goal)

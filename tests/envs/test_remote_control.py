@@ -9,11 +9,12 @@ from envs.rewards import RewardConfig
 
 
 def tilt_with_force(env, force, steps):
-    """Push the joystick's lever to the left (force > 0, +y) or right; record tilt and car."""
+    """Push the joystick's lever to the left (force > 0, +y) or right, or forward (+x) or back
+    with `joystick_axis: forward`; record tilt and car."""
     sim = env.sim
     xfrc = sim.batch.bind("xfrc_applied")
     xfrc[:] = 0.0
-    xfrc[0, sim.model.body("joystick").id, 1] = force
+    xfrc[0, sim.model.body("joystick").id, 0 if sim.joystick_axis == "forward" else 1] = force
     tilts, cars = [], [sim.car[0]]
     for _ in range(steps):
         env.step(np.zeros(env.action_space.shape))
@@ -23,9 +24,11 @@ def tilt_with_force(env, force, steps):
     return np.array(tilts), np.array(cars)
 
 
+@pytest.mark.parametrize("axis", ["sideways", "forward"])
 @pytest.mark.parametrize("force, direction", [(1.5, 1.0), (-1.5, -1.0)])
-def test_the_joystick_moves_the_car_the_right_way_by_the_right_amount(force, direction):
-    env = envs.make("remote_control", rail_half_length=2.0)  # a long rail: no end stop here
+def test_the_joystick_moves_the_car_the_right_way_by_the_right_amount(force, direction, axis):
+    # a long rail: no end stop here
+    env = envs.make("remote_control", rail_half_length=2.0, joystick_axis=axis)
     env.reset(seed=0)
     tilts, cars = tilt_with_force(env, force, 20)
     assert np.all(np.sign(tilts[3:]) == direction)  # the lever tilts the way it is pushed
@@ -85,5 +88,7 @@ def test_two_distance_terms_and_the_contact_bonus_have_their_own_weights():
 def test_bad_remote_control_configs_fail_clearly():
     with pytest.raises(EnvConfigError, match="car_speed"):
         envs.make("remote_control", car_speed=0)
+    with pytest.raises(EnvConfigError, match="joystick_axis 'up' must be one of"):
+        envs.make("remote_control", joystick_axis="up")
     with pytest.raises(EnvConfigError, match="contact_bonus_weight"):
         envs.make("remote_control", contact_bonus_weight=-1)
