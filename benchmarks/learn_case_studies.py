@@ -4,6 +4,7 @@
         [--tasks typing,remote_control] [--rewards distance+bonus,distance,bonus,...]
         [--seeds N | --seed K ...] [--budget STEPS] [--remote-budget STEPS]
         [--hyperparameters '{"ent_coef": 0.01}'] [--typing-options '{"start_over_home_row": true}']
+        [--remote-options '{"joystick_axis": "forward"}']
 
 Typing: PPO (the model's batched envs and defaults from `sweeper.trial.default_ppo`) trains
 the right hand on its half of the keyboard with the paper's reward (exponential distance w=1 +
@@ -26,8 +27,9 @@ per seed; seeds run in parallel, one per core. A run in progress saves its model
 after every evaluation under `runs/bench/` and continues from there when started again under
 the same defaults; each run records the defaults it trained with, and a run the results hold
 under the model's defaults now is not trained again. `--hyperparameters` (JSON over the model's
-PPO defaults) and `--typing-options` (typing task options, in practice and in the phrases)
-train and store runs apart: under the key followed by the JSON.
+PPO defaults), `--typing-options` (typing task options, in practice and in the phrases) and
+`--remote-options` (remote control task options) train and store runs apart: under the key
+followed by the JSON.
 """
 
 from __future__ import annotations
@@ -294,12 +296,14 @@ def run_job(arm: str, task: str, name: str, seed: int, args: argparse.Namespace)
         return learn_typing(arm, reward, budget, args.eval_every, seed, hyper, options, state)
     reward, kwargs = REMOTE_REWARDS[name]
     budget = args.remote_budget or BUDGET["remote_control"]
-    return learn_remote_control(arm, reward, kwargs, budget, args.eval_every, seed, hyper, state)
+    kwargs = {**kwargs, **options}
+    out = learn_remote_control(arm, reward, kwargs, budget, args.eval_every, seed, hyper, state)
+    return {**out, **({"options": options} if options else {})}
 
 
 def task_options(task: str, args: argparse.Namespace) -> dict:
     """The task options over the task's defaults that a run trains and is evaluated with."""
-    return args.typing_options if task == "typing" else {}
+    return args.typing_options if task == "typing" else args.remote_options
 
 
 def result_key(
@@ -337,6 +341,13 @@ def main() -> None:
         default={},
         help="typing task options, in practice and phrases ('{\"start_over_home_row\": true}'); "
         "runs stored apart as with --hyperparameters",
+    )
+    ap.add_argument(
+        "--remote-options",
+        type=json.loads,
+        default={},
+        help='remote control task options (\'{"joystick_axis": "forward"}\'); runs stored '
+        "apart as with --hyperparameters",
     )
     args = ap.parse_args()
     tables = {"typing": TYPING_REWARDS, "remote_control": REMOTE_REWARDS}

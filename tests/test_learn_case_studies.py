@@ -24,3 +24,11 @@ def test_runs_under_other_typing_options_are_stored_apart():
     key = learn_case_studies.result_key
     home = {"start_over_home_row": True}
     assert key("typing", "distance", {}, home) == 'typing_distance {"start_over_home_row":true}'
+
+
+def test_each_task_trains_with_its_own_options():
+    args = learn_case_studies.argparse.Namespace(
+        typing_options={"start_at_near_edge": True}, remote_options={"joystick_axis": "forward"}
+    )
+    assert learn_case_studies.task_options("typing", args) == {"start_at_near_edge": True}
+    assert learn_case_studies.task_options("remote_control", args) == {"joystick_axis": "forward"}
