@@ -205,7 +205,13 @@ class TypingSim(TaskSim):
             home[0] = self.keyboard_pos[0] - KEYBOARD_HALF_DEPTH * self.pitch
         arm = self.hand_list[0].proprioception.arm
         qpos = np.arange(m.nq)[arm.qpos]
-        return reaching_posture(m, qpos, arm.end_effector, home)[qpos]
+        try:
+            return reaching_posture(m, qpos, arm.end_effector, home)[qpos]
+        except EnvConfigError as exc:
+            option = "start_at_near_edge" if at_near_edge else "start_over_home_row"
+            raise EnvConfigError(
+                f"typing: {option} on model {self.arm.name!r}: {exc}; leave the option off"
+            ) from None
 
     def observed_muscles(self) -> np.ndarray:
         """The right hand's muscles (the first half with two hands)."""

@@ -344,5 +344,5 @@ def test_typing_takes_one_start_posture_that_the_arm_reaches():
     with pytest.raises(EnvConfigError, match="set one of them"):
         envs.make("typing", start_over_home_row=True, start_at_near_edge=True)
     # arm's shoulder has no rotation: its fingertip does not come that near the body in j's line
-    with pytest.raises(EnvConfigError, match="no posture of the arm puts its fingertip at"):
+    with pytest.raises(EnvConfigError, match="start_at_near_edge on model 'arm': no posture"):
         envs.make("typing", model="arm", start_at_near_edge=True)
