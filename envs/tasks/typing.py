@@ -135,11 +135,8 @@ class TypingSim(TaskSim):
         self.mocap_pos = self.batch.bind("mocap_pos")
         self.space_sites = np.array([m.site("space_right").id, m.site("space_left").id])
         self._hands_setup()
-        # the mirrored left arm takes the same joint angles
-        if start_over_home_row:
-            self.start_qpos = self._posture_above_j(at_near_edge=False)
-        elif start_at_near_edge:
-            self.start_qpos = self._posture_above_j(at_near_edge=True)
+        if start_over_home_row or start_at_near_edge:  # the left arm takes the same angles
+            self.start_qpos = self._posture_above_j(at_near_edge=start_at_near_edge)
 
     # -------------------------------------------------------------------- the scene
     def build_scene(self, spec: mujoco.MjSpec) -> None:
