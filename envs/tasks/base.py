@@ -44,6 +44,7 @@ from envs.tasks.observation import BatchState, ObservedArm, Proprioception, as_s
 from envs.tasks.records import EpisodeRecords
 
 CONTROL_HZ = 20.0
+FINGERTIP_RADIUS = 0.012  # m: the end effector's contact sphere
 FINGERTIP_BIT = 4  # contact bit of objects that only the end effector touches (key caps)
 VEL_STAGE = mujoco.mjtStage.mjSTAGE_VEL
 MAX_QVEL = 1e3  # rad/s: a simulation faster than this has diverged
@@ -390,7 +391,7 @@ class TaskSim(EpisodeRecords):
         body.add_geom(
             name="ee_contact",
             type=mujoco.mjtGeom.mjGEOM_SPHERE,
-            size=[0.012, 0, 0],
+            size=[FINGERTIP_RADIUS, 0, 0],
             pos=site.pos,
             mass=0.01,
             contype=2 | FINGERTIP_BIT,  # touches what the arm touches, and fingertip-only parts

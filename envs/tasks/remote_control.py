@@ -19,7 +19,7 @@ import numpy as np
 
 from envs.errors import EnvConfigError
 from envs.rewards import distance_term
-from envs.tasks.base import Marker, StepOutcome, TaskSim
+from envs.tasks.base import FINGERTIP_RADIUS, Marker, StepOutcome, TaskSim
 from envs.tasks.declarations import REMOTE_CONTROL
 from envs.tasks.env import HCIEnv
 from envs.tasks.records import row_norm
@@ -172,7 +172,7 @@ class RemoteControlSim(TaskSim):
         inside = off < self.half_width
         car_distance = np.maximum(off - self.half_width, self.zeros)
         knob_distance = row_norm(self.site_xpos[:, self.knob] - tip)
-        touching = knob_distance < KNOB_RADIUS + 0.012 + 0.004  # knob + fingertip radii
+        touching = knob_distance < KNOB_RADIUS + FINGERTIP_RADIUS + 0.004  # the radii and 4 mm
         self.contact_steps += touching
         now = self.t * self.dt
         self.first_entry = np.where(np.isnan(self.first_entry) & inside, now, self.first_entry)
