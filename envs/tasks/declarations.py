@@ -115,6 +115,7 @@ REMOTE_CONTROL = TaskDeclaration(
         "contact_bonus_weight": "weight of a bonus for touching the knob",
         "joystick_axis": "the joystick tilts `sideways` (left-right) or `forward` (forward-"
         "backward, the paper's gamepad); its tilt to the left or forward drives the car left",
+        "gamepad_offset": "the gamepad moved [forward, left, up] from its default place (m)",
     },
     goal="the car parked inside the target area, every step",
     episode="10 s, no early termination",

@@ -50,8 +50,15 @@ class RemoteControlSim(TaskSim):
         joystick_distance_weight: float | None = None,
         contact_bonus_weight: float = 0.0,
         joystick_axis: str = "sideways",
+        gamepad_offset: tuple[float, float, float] = (0.0, 0.0, 0.0),
         **kwargs: Any,
     ) -> None:
+        if np.shape(gamepad_offset) != (3,) or not np.all(np.isfinite(gamepad_offset)):
+            raise EnvConfigError(
+                f"remote_control: gamepad_offset {gamepad_offset!r} must be [forward, left, up]"
+                " in m from the gamepad's default place (default [0, 0, 0])"
+            )
+        self.gamepad_offset = np.array(gamepad_offset, dtype=float)
         if joystick_axis not in JOYSTICK_AXES:
             raise EnvConfigError(
                 f"remote_control: joystick_axis {joystick_axis!r} must be one of "
@@ -94,7 +101,7 @@ class RemoteControlSim(TaskSim):
     def build_scene(self, spec: mujoco.MjSpec) -> None:
         arm = self.arm
         c = arm.workspace_center
-        pad = np.array([c[0] - 0.05, c[1], arm.shoulder[2] - 0.3])
+        pad = np.array([c[0] - 0.05, c[1], arm.shoulder[2] - 0.3]) + self.gamepad_offset
         self.rail_origin = np.array([c[0] + 0.35, c[1], pad[2] - 0.05])
         gamepad = spec.worldbody.add_body(name="gamepad", pos=pad)
         gamepad.add_geom(

@@ -85,6 +85,16 @@ def test_two_distance_terms_and_the_contact_bonus_have_their_own_weights():
     assert reward == sum(terms.values())
 
 
+def test_the_gamepad_offset_moves_the_knob_by_it():
+    def knob(**options):
+        sim = envs.make("remote_control", model="mobl26", **options).sim
+        sim.reset()
+        return sim.site_xpos[0, sim.knob].copy()
+
+    moved = knob(gamepad_offset=[0.08, -0.02, 0.15]) - knob()
+    np.testing.assert_allclose(moved, [0.08, -0.02, 0.15], atol=1e-9)
+
+
 def test_bad_remote_control_configs_fail_clearly():
     with pytest.raises(EnvConfigError, match="car_speed"):
         envs.make("remote_control", car_speed=0)
@@ -92,3 +102,5 @@ def test_bad_remote_control_configs_fail_clearly():
         envs.make("remote_control", joystick_axis="up")
     with pytest.raises(EnvConfigError, match="contact_bonus_weight"):
         envs.make("remote_control", contact_bonus_weight=-1)
+    with pytest.raises(EnvConfigError, match=r"gamepad_offset \[0.1\] must be \[forward, left"):
+        envs.make("remote_control", gamepad_offset=[0.1])
