@@ -17,6 +17,9 @@ tracking 1
 wait "$first"
 "$PY" benchmarks/learn_case_studies.py --model mobl26 --tasks remote_control,typing --seeds 2 \
     --workers 2
+# mobl26's remote control with the gamepad where its table has it (chest height)
+"$PY" benchmarks/learn_case_studies.py --model mobl26 --tasks remote_control --seeds 2 \
+    --workers 2 --remote-options '{"gamepad_offset": [0, 0.06, 0.15]}'
 # arm's typing case study again: trained before practice that goes on after a mistake ended
 # as a truncation
 "$PY" benchmarks/learn_case_studies.py --model arm --tasks typing \
