@@ -53,12 +53,15 @@ class RemoteControlSim(TaskSim):
         gamepad_offset: tuple[float, float, float] = (0.0, 0.0, 0.0),
         **kwargs: Any,
     ) -> None:
-        if np.shape(gamepad_offset) != (3,) or not np.all(np.isfinite(gamepad_offset)):
+        try:
+            self.gamepad_offset = np.array(gamepad_offset, dtype=float)
+        except (TypeError, ValueError):
+            self.gamepad_offset = np.array([np.nan])
+        if self.gamepad_offset.shape != (3,) or not np.all(np.isfinite(self.gamepad_offset)):
             raise EnvConfigError(
                 f"remote_control: gamepad_offset {gamepad_offset!r} must be [forward, left, up]"
                 " in m from the gamepad's default place (default [0, 0, 0])"
             )
-        self.gamepad_offset = np.array(gamepad_offset, dtype=float)
         if joystick_axis not in JOYSTICK_AXES:
             raise EnvConfigError(
                 f"remote_control: joystick_axis {joystick_axis!r} must be one of "

@@ -104,3 +104,5 @@ def test_bad_remote_control_configs_fail_clearly():
         envs.make("remote_control", contact_bonus_weight=-1)
     with pytest.raises(EnvConfigError, match=r"gamepad_offset \[0.1\] must be \[forward, left"):
         envs.make("remote_control", gamepad_offset=[0.1])
+    with pytest.raises(EnvConfigError, match="gamepad_offset"):
+        envs.make("remote_control", gamepad_offset=["up", 0, 0])
