@@ -7,6 +7,7 @@ from typing import Any, NoReturn
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 
 from sweeper.spec import DEFAULT_STORAGE
 from sweeper.study.lease import DEFAULT_STALE_AFTER_S
@@ -28,7 +29,8 @@ StaleOpt = typer.Option(
 
 def fail(exc: Exception) -> NoReturn:
     """Print the error as one line on stderr (credentials redacted) and exit with code 2."""
-    err.print(f"[red]error:[/red] {redact(str(exc))}", highlight=False, soft_wrap=True)
+    # escaped: a message's own brackets ("[forward, left, up]") are text, not rich markup
+    err.print(f"[red]error:[/red] {escape(redact(str(exc)))}", highlight=False, soft_wrap=True)
     raise typer.Exit(2)
 
 

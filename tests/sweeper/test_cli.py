@@ -37,6 +37,7 @@ BAD_VALUES = {
     "hands": "task: typing\ntask_kwargs: {hands: 3}\n",
     "dwell": "task: pointing\ntask_kwargs:\n  dwell_seconds: -1\n",
     "eval_hands": "task: typing\nevaluation:\n  task_kwargs: {hands: 3}\n",
+    "gamepad": "task: remote_control\ntask_kwargs: {gamepad_offset: [0.1]}\n",
     "xml": "model: {xml: /nonexistent/arm.xml, end_effector: tip}\n",
     "site": "model: {xml: ENVS/models/arm.xml, end_effector: tip}\n".replace(
         "ENVS", str(ROOT / "envs")
@@ -66,6 +67,13 @@ BAD = {
     "validate evaluation options": (
         ["validate", "{folder}/eval_hands.yaml"],
         ["eval_hands.yaml:4: evaluation.task_kwargs: the task refuses", "must be 1 or 2"],
+    ),
+    "validate a message with brackets": (  # printed as text, not taken for rich markup
+        ["validate", "{folder}/gamepad.yaml"],
+        [
+            "gamepad.yaml:3: task_kwargs.gamepad_offset: [0.1] is not a tuple[float, float,",
+            "moved [forward, left, up] from",
+        ],
     ),
     "submit a model file that does not exist": (
         ["submit", "{folder}/xml.yaml", "--storage", "sqlite:///{folder}/new.db"],
