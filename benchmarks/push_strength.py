@@ -27,7 +27,7 @@ from results_file import replace_lines  # beside this script
 from scipy.optimize import linprog
 
 from envs.tasks.base import FINGERTIP_RADIUS
-from envs.tasks.posture import couplings, drift, postures
+from envs.tasks.posture import couplings, drift, follow_couplings, free_joints, postures
 from envs.tasks.remote_control import KNOB_RADIUS, STICK_LENGTH
 
 RESULTS = Path(__file__).resolve().parent / "results" / "push_strength.json"
@@ -43,15 +43,12 @@ SIDES = (
 def free_coordinates(model: mujoco.MjModel, arm_qpos: np.ndarray, qpos: np.ndarray) -> np.ndarray:
     """d qpos / d (the arm's joints no equality couples to another), at `qpos` (nq x k)."""
     coupled = couplings(model)
-    dependent = {c[0] for c in coupled}
-    free = np.array([a for a in arm_qpos if a not in dependent])
+    free = free_joints(model, arm_qpos)
 
     def full(q_free: np.ndarray) -> np.ndarray:
         q = qpos.copy()
         q[free] = q_free
-        for dep, driver, poly in coupled:
-            x = q[driver] - model.qpos0[driver] if driver >= 0 else 0.0
-            q[dep] = model.qpos0[dep] + np.polyval(poly[::-1], x)
+        follow_couplings(model, q, coupled)
         return q
 
     step = 1e-6

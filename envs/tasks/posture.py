@@ -39,6 +39,22 @@ def couplings(model: mujoco.MjModel) -> list[tuple[int, int, np.ndarray]]:
     return out
 
 
+def free_joints(model: mujoco.MjModel, arm_qpos: np.ndarray) -> np.ndarray:
+    """The arm's qpos addresses that no joint equality makes follow another joint."""
+    dependent = {c[0] for c in couplings(model)}
+    return np.array([a for a in arm_qpos if a not in dependent])
+
+
+def follow_couplings(
+    model: mujoco.MjModel, qpos: np.ndarray, coupled: list[tuple[int, int, np.ndarray]]
+) -> None:
+    """Set the `coupled` joints of `qpos` (in place) from their drivers, as the equalities
+    hold."""
+    for dep, driver, poly in coupled:
+        x = qpos[driver] - model.qpos0[driver] if driver >= 0 else 0.0
+        qpos[dep] = model.qpos0[dep] + np.polyval(poly[::-1], x)
+
+
 def postures(
     model: mujoco.MjModel, arm_qpos: np.ndarray, site: int, point: np.ndarray
 ) -> list[np.ndarray]:
@@ -46,8 +62,7 @@ def postures(
     joints' addresses) placing `site` at `point`, one per start that converged."""
     data = mujoco.MjData(model)
     coupled = couplings(model)
-    dependent = {c[0] for c in coupled}
-    free = np.array([a for a in arm_qpos if a not in dependent])
+    free = free_joints(model, arm_qpos)
     joint_of = {int(model.jnt_qposadr[j]): j for j in range(model.njnt)}
     limited = np.array([bool(model.jnt_limited[joint_of[a]]) for a in free])
     ranges = np.array([model.jnt_range[joint_of[a]] for a in free])
@@ -57,9 +72,7 @@ def postures(
     def place(q: np.ndarray) -> np.ndarray:
         data.qpos[:] = model.qpos0
         data.qpos[free] = q
-        for dep, driver, poly in coupled:
-            x = data.qpos[driver] - model.qpos0[driver] if driver >= 0 else 0.0
-            data.qpos[dep] = model.qpos0[dep] + np.polyval(poly[::-1], x)
+        follow_couplings(model, data.qpos, coupled)
         mujoco.mj_kinematics(model, data)
         return data.site_xpos[site].copy()
 
