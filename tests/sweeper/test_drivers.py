@@ -66,11 +66,15 @@ def storage(request, tmp_path):
 
 def test_two_drivers_20_s_apart_each_trial_complete_once(tmp_path, ray_cluster, storage):
     url, study = storage
-    spec = write_spec(tmp_path, study=study, seeds=4, steps=2 * STEPS, checkpoint=CHECKPOINT)
+    spec = write_spec(tmp_path, study=study, seeds=4, steps=8 * STEPS, checkpoint=CHECKPOINT)
     first = start_driver(
         tmp_path, "first", "submit", spec, "--storage", url, "--address", ray_cluster
     )
-    time.sleep(20)
+    # the second comes once the first runs trials (a fixed 20 s let an idle machine's first
+    # driver finish all 16 before the second started)
+    wait_until(
+        lambda: any(t.state.name == "RUNNING" for t in trials_of(url, study)), what="a trial"
+    )
     second = start_driver(
         tmp_path, "second", "resume", study, "--storage", url, "--address", ray_cluster
     )
