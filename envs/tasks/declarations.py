@@ -92,6 +92,8 @@ TYPING = TaskDeclaration(
         "beyond arm's reach)",
         "retry_after_mistake": "a wrong press leaves the trial on until the target key is "
         "pressed or times out (practice; phrases move on)",
+        "desk": "the keyboard lies on a desk, its near edge the keyboard's, that the arm "
+        "cannot pass beneath",
     },
     goal="the target key (its position is observed) pushed past its activation depth (6 of 8 mm)",
     episode="one key, 3 s timeout; a wrong key ends it (`keys_per_episode: N` chains N keys; "

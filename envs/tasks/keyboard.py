@@ -20,6 +20,9 @@ KEY_HEIGHT = 0.006  # half height of a key cap (m)
 # seed 0 typed at CER 0.113 instead of 0.097); (0.45, -0.36) brings every key within reach
 KEYBOARD_OFFSET = (0.43, -0.35)
 KEYBOARD_HALF_DEPTH = 2.3  # the base's half depth (forward), in key pitches
+# the desk under the keyboard (`desk: true`): its top carries the base, its near edge is the
+# keyboard's, and it reaches this far beyond the far edge, to each side and down (m)
+DESK_BEYOND, DESK_HALF_WIDTH, DESK_DEPTH = 0.5, 0.6, 0.8
 
 KeyPositions = dict[str, tuple[float, float, float]]  # key -> (x, y, half width in pitches)
 
@@ -53,20 +56,34 @@ def add_keyboard(
     pitch: float,
     travel: float,
     stiffness: float,
+    desk: bool = False,
 ) -> None:
     """The keyboard as a mocap body at `pos` (so that practice can shift it): a base, and a key
     cap per key on a sprung slide joint of `travel` (m), pressed by the fingertip only, with a
-    site on its top; the space bar has a target site near each end (one per hand's thumb)."""
+    site on its top; the space bar has a target site near each end (one per hand's thumb).
+    With `desk`, a solid desk under the base that the arm cannot pass beneath."""
     base = spec.worldbody.add_body(name="keyboard", pos=pos, mocap=True)
+    near_edge = KEYBOARD_HALF_DEPTH * pitch
     base.add_geom(
         name="keyboard_base",
         type=mujoco.mjtGeom.mjGEOM_BOX,
         pos=[0, 0, -0.02],
-        size=[KEYBOARD_HALF_DEPTH * pitch, 5.6 * pitch, 0.01],
+        size=[near_edge, 5.6 * pitch, 0.01],
         contype=0,
         conaffinity=2,
         rgba=[0.25, 0.25, 0.28, 1],
     )
+    if desk:
+        half_x = (2 * near_edge + DESK_BEYOND) / 2
+        base.add_geom(
+            name="desk",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            pos=[half_x - near_edge, 0, -0.03 - DESK_DEPTH / 2],
+            size=[half_x, DESK_HALF_WIDTH, DESK_DEPTH / 2],
+            contype=0,
+            conaffinity=2,
+            rgba=[0.55, 0.42, 0.3, 1],
+        )
     for key, name in zip(KEYS, key_names()):
         x, y, half_w = keys[key]
         body = base.add_body(name=f"key_{name}", pos=[x - pos[0], y - pos[1], 0.0])

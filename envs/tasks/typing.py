@@ -84,6 +84,7 @@ class TypingSim(TaskSim):
         start_over_home_row: bool = False,
         start_at_near_edge: bool = False,
         retry_after_mistake: bool = False,
+        desk: bool = False,
         **kwargs: Any,
     ) -> None:
         if start_over_home_row and start_at_near_edge:
@@ -102,6 +103,7 @@ class TypingSim(TaskSim):
             rest_between_keys=rest_between_keys,
         )
         self.jitter = keyboard_jitter
+        self.desk = desk
         self.offset = tuple(float(v) for v in keyboard_offset)
         self.hands, self.phrase_mode = hands, phrase
         self.stop_at_mistake = stop_at_mistake
@@ -153,7 +155,13 @@ class TypingSim(TaskSim):
         # the keyboard is a mocap body, so that practice can shift it (keyboard_jitter)
         self.keyboard_pos = np.array([cx, arm.midline_y, cz])
         add_keyboard(
-            spec, self.keyboard_pos, self.key_pos, self.pitch, self.travel, self.stiffness
+            spec,
+            self.keyboard_pos,
+            self.key_pos,
+            self.pitch,
+            self.travel,
+            self.stiffness,
+            desk=self.desk,
         )
 
     def _hands_setup(self) -> None:

@@ -346,3 +346,21 @@ def test_typing_takes_one_start_posture_that_the_arm_reaches():
     # arm's shoulder has no rotation: its fingertip does not come that near the body in j's line
     with pytest.raises(EnvConfigError, match="start_at_near_edge on model 'arm': no posture"):
         envs.make("typing", model="arm", start_at_near_edge=True)
+
+
+@pytest.mark.parametrize("desk", [False, True])
+def test_the_relaxed_mobl26_hand_swings_under_the_keyboard_unless_a_desk_is_there(
+    desk, mobl26_available
+):
+    env = envs.make("typing", model="mobl26", desk=desk)
+    env.reset(seed=0)
+    sim = env.sim
+    near_edge = sim.keyboard_pos[0] - 2.3 * sim.pitch
+    for _ in range(150):  # 1.5 s without excitation
+        env.step(np.zeros(env.action_space.shape))
+    x, _, z = sim.ee_xpos[0]
+    assert z < sim.keyboard_pos[2] - 0.1  # below the keyboard either way
+    if desk:  # held at the desk's near face
+        assert near_edge - 0.02 < x < near_edge
+    else:  # under the keyboard's footprint
+        assert x > near_edge + 0.05
