@@ -17,6 +17,10 @@ tracking 1
 wait "$first"
 "$PY" benchmarks/learn_case_studies.py --model mobl26 --tasks remote_control,typing --seeds 2 \
     --workers 2
+# mobl26's typing on a desk, as its table has it (its relaxed hand swings under a keyboard in
+# the air)
+"$PY" benchmarks/learn_case_studies.py --model mobl26 --tasks typing --seeds 2 --workers 2 \
+    --typing-options '{"desk": true}'
 # mobl26's remote control with the gamepad where its table has it (chest height)
 "$PY" benchmarks/learn_case_studies.py --model mobl26 --tasks remote_control --seeds 2 \
     --workers 2 --remote-options '{"gamepad_offset": [0, 0.06, 0.15]}'

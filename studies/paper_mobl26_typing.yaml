@@ -12,6 +12,7 @@ task_kwargs:
   keyboard_jitter: 0.03
   stop_at_mistake: false
   rest_between_keys: 1.0
+  desk: true   # without it mobl26's relaxed hand swings under the keyboard (docs/benchmarks.md)
 reward:
   bonus_weight: [0, 30]
   distance_kind: exponential
