@@ -27,7 +27,7 @@ per seed; seeds run in parallel, one per core. A run in progress saves its model
 after every evaluation under `runs/bench/` and continues from there when started again under
 the same defaults; each run records the defaults it trained with, and a run the results hold
 under the model's defaults now is not trained again. `--hyperparameters` (JSON over the model's
-PPO defaults), `--typing-options` (typing task options, in practice and in the phrases) and
+PPO defaults), `--typing-options` (typing task options, in practice, over its own, and in the phrases) and
 `--remote-options` (remote control task options) train and store runs apart: under the key
 followed by the JSON.
 """
@@ -113,6 +113,11 @@ def training_chunks(
     return [min(every, total - k) * rollout for k in range(0, total, every)]
 
 
+def practice_options(options: dict) -> dict:
+    """The typing task's options in practice: `PRACTICE`, the options given over it."""
+    return {**PRACTICE, **options}
+
+
 def typing_cer(
     model, phrases: list[str], hands: int = 2, arm: str = "arm", **options
 ) -> tuple[float, list[str]]:
@@ -191,8 +196,7 @@ def learn_typing(
         model=arm,
         reward=config,
         seed=seed * 1000,
-        **PRACTICE,
-        **options,
+        **practice_options(options),
     )
 
     def evaluate(model) -> list:

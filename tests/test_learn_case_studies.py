@@ -32,3 +32,9 @@ def test_each_task_trains_with_its_own_options():
     )
     assert learn_case_studies.task_options("typing", args) == {"start_at_near_edge": True}
     assert learn_case_studies.task_options("remote_control", args) == {"joystick_axis": "forward"}
+
+
+def test_typing_options_override_the_practice():
+    practice = learn_case_studies.practice_options({"keys_per_episode": 1, "desk": True})
+    assert practice["keys_per_episode"] == 1 and practice["desk"] is True
+    assert practice["keyboard_jitter"] == learn_case_studies.PRACTICE["keyboard_jitter"]
