@@ -27,9 +27,9 @@ per seed; seeds run in parallel, one per core. A run in progress saves its model
 after every evaluation under `runs/bench/` and continues from there when started again under
 the same defaults; each run records the defaults it trained with, and a run the results hold
 under the model's defaults now is not trained again. `--hyperparameters` (JSON over the model's
-PPO defaults), `--typing-options` (typing task options, in practice, over its own, and in the phrases) and
-`--remote-options` (remote control task options) train and store runs apart: under the key
-followed by the JSON.
+PPO defaults), `--typing-options` (typing task options, over the practice's own, in practice
+and in the phrases) and `--remote-options` (remote control task options) train and store runs
+apart: under the key followed by the JSON.
 """
 
 from __future__ import annotations
