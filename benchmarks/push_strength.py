@@ -43,7 +43,7 @@ SIDES = (
 def free_coordinates(model: mujoco.MjModel, arm_qpos: np.ndarray, qpos: np.ndarray) -> np.ndarray:
     """d qpos / d (the arm's joints no equality couples to another), at `qpos` (nq x k)."""
     coupled = couplings(model)
-    free = free_joints(model, arm_qpos)
+    free = free_joints(arm_qpos, coupled)
 
     def full(q_free: np.ndarray) -> np.ndarray:
         q = qpos.copy()

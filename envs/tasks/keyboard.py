@@ -74,11 +74,11 @@ def add_keyboard(
         rgba=[0.25, 0.25, 0.28, 1],
     )
     if desk:
-        half_x = (2 * near_edge + DESK_BEYOND) / 2
+        half_x = near_edge + DESK_BEYOND / 2  # the near edge to DESK_BEYOND past the far one
         base.add_geom(
             name="desk",
             type=mujoco.mjtGeom.mjGEOM_BOX,
-            pos=[half_x - near_edge, 0, -0.03 - DESK_DEPTH / 2],
+            pos=[DESK_BEYOND / 2, 0, -0.03 - DESK_DEPTH / 2],
             size=[half_x, DESK_HALF_WIDTH, DESK_DEPTH / 2],
             contype=0,
             conaffinity=2,

@@ -39,9 +39,10 @@ def couplings(model: mujoco.MjModel) -> list[tuple[int, int, np.ndarray]]:
     return out
 
 
-def free_joints(model: mujoco.MjModel, arm_qpos: np.ndarray) -> np.ndarray:
-    """The arm's qpos addresses that no joint equality makes follow another joint."""
-    dependent = {c[0] for c in couplings(model)}
+def free_joints(arm_qpos: np.ndarray, coupled: list[tuple[int, int, np.ndarray]]) -> np.ndarray:
+    """The arm's qpos addresses that none of the `coupled` joints (`couplings`) makes follow
+    another joint."""
+    dependent = {c[0] for c in coupled}
     return np.array([a for a in arm_qpos if a not in dependent])
 
 
@@ -62,7 +63,7 @@ def postures(
     joints' addresses) placing `site` at `point`, one per start that converged."""
     data = mujoco.MjData(model)
     coupled = couplings(model)
-    free = free_joints(model, arm_qpos)
+    free = free_joints(arm_qpos, coupled)
     joint_of = {int(model.jnt_qposadr[j]): j for j in range(model.njnt)}
     limited = np.array([bool(model.jnt_limited[joint_of[a]]) for a in free])
     ranges = np.array([model.jnt_range[joint_of[a]] for a in free])

@@ -8,6 +8,7 @@ import envs
 from envs.errors import EnvConfigError
 from envs.phrases import EVAL_PHRASES, PHRASES, cer, levenshtein
 from envs.rewards import RewardConfig
+from envs.tasks.keyboard import KEYBOARD_HALF_DEPTH
 from envs.tasks.typing import KEYS, OFFSET_SCALE
 
 
@@ -355,7 +356,7 @@ def test_the_relaxed_mobl26_hand_swings_under_the_keyboard_unless_a_desk_is_ther
     env = envs.make("typing", model="mobl26", desk=desk)
     env.reset(seed=0)
     sim = env.sim
-    near_edge = sim.keyboard_pos[0] - 2.3 * sim.pitch
+    near_edge = sim.keyboard_pos[0] - KEYBOARD_HALF_DEPTH * sim.pitch
     for _ in range(150):  # 1.5 s without excitation
         env.step(np.zeros(env.action_space.shape))
     x, _, z = sim.ee_xpos[0]
