@@ -96,7 +96,10 @@ def test_two_drivers_20_s_apart_each_trial_complete_once(tmp_path, ray_cluster, 
 
 def test_killed_driver_s_trials_are_taken_over_after_the_timeout(tmp_path, ray_cluster):
     url, study = f"sqlite:///{tmp_path / 'k.db'}", "killed"
-    spec = write_spec(tmp_path, study=study, seeds=2, steps=STEPS, checkpoint=CHECKPOINT)
+    # trials 8x longer than STEPS: at 2,048 steps (0.6 s a trial) an idle machine's victim
+    # finished all 8 before the other driver ran one beside it
+    steps = 8 * STEPS
+    spec = write_spec(tmp_path, study=study, seeds=2, steps=steps, checkpoint=CHECKPOINT)
     victim = start_driver(
         tmp_path, "victim", "submit", spec, "--storage", url, "--address", ray_cluster
     )
@@ -128,4 +131,4 @@ def test_killed_driver_s_trials_are_taken_over_after_the_timeout(tmp_path, ray_c
     for t in trials:  # the work lost to the kill is at most one checkpoint interval
         if t.state.name == "COMPLETE":
             trained = sum(b - a for a, b in t.user_attrs["attempts"])
-            assert trained <= STEPS + CHECKPOINT, t.user_attrs["attempts"]
+            assert trained <= steps + CHECKPOINT, t.user_attrs["attempts"]
