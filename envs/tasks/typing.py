@@ -84,6 +84,7 @@ class TypingSim(TaskSim):
         start_over_home_row: bool = False,
         start_at_near_edge: bool = False,
         retry_after_mistake: bool = False,
+        mistake_seconds: float = 0.0,
         desk: bool = False,
         **kwargs: Any,
     ) -> None:
@@ -101,6 +102,8 @@ class TypingSim(TaskSim):
             keyboard_offset=keyboard_offset,
             keys_per_episode=keys_per_episode,
             rest_between_keys=rest_between_keys,
+            retry=retry_after_mistake,
+            mistake_seconds=mistake_seconds,
         )
         self.jitter = keyboard_jitter
         self.desk = desk
@@ -115,6 +118,9 @@ class TypingSim(TaskSim):
         # a wrong press moved on, pressing at random drew new targets until one lay under the
         # finger: mobl26 pressed every 3 steps, 3 of 47 presses right, at 750k steps)
         self.retry = retry_after_mistake and not phrase
+        # practice where a mistake costs what correcting it costs a typist, time: each wrong
+        # press uses up `mistake_seconds` of the key's trial (in steps once dt is known)
+        self.mistake_seconds = mistake_seconds if self.retry else 0.0
         self.rest_max = rest_between_keys
         if keys_per_episode > 1 and not phrase:  # chained keys: move on from the last press
             self.n_trials = keys_per_episode
@@ -321,6 +327,9 @@ class TypingSim(TaskSim):
             events &= self._nearer_to_active_hand()
         idx = np.arange(self.n)
         success = events[idx, self.target]
+        if self.mistake_seconds:  # retry: each wrong press uses up some of the trial's time
+            wrong = events.sum(axis=1) - success
+            self.trial_t = self.trial_t + wrong * (self.mistake_seconds / self.dt)
         inside = d < 0.6 * self.pitch
         self.note_approach(np.maximum(d / self.pitch - 0.5, 0.0), inside)
         timeout = self.trial_t >= self.trial_limit
@@ -391,6 +400,8 @@ def _check_options(
     keyboard_offset: tuple[float, float],
     keys_per_episode: int,
     rest_between_keys: float,
+    retry: bool,
+    mistake_seconds: float,
 ) -> None:
     """Refuse option values `TypingSim` cannot simulate, naming the option and the bound."""
     if hands not in (1, 2):
@@ -412,6 +423,13 @@ def _check_options(
         raise EnvConfigError(f"typing: keys_per_episode {keys_per_episode!r} must be >= 1")
     if rest_between_keys < 0:
         raise EnvConfigError(f"typing: rest_between_keys {rest_between_keys!r} must be >= 0")
+    if mistake_seconds < 0:
+        raise EnvConfigError(f"typing: mistake_seconds {mistake_seconds!r} must be >= 0")
+    if mistake_seconds and not retry:
+        raise EnvConfigError(
+            f"typing: mistake_seconds {mistake_seconds!r} needs retry_after_mistake: true"
+            " (without it a wrong press ends the key's trial)"
+        )
 
 
 class TypingEnv(HCIEnv):

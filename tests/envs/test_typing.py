@@ -207,6 +207,27 @@ def test_practice_can_leave_a_trial_on_after_a_wrong_press_as_the_paper_does():
     assert not phrase.sim.retry  # phrases move on after a wrong key, as typists do
 
 
+def test_a_wrong_press_can_use_up_some_of_the_key_s_time_as_correcting_it_would():
+    env = envs.make("typing", retry_after_mistake=True, mistake_seconds=1.0)
+    env.reset(seed=0)
+    sim = env.sim
+    target = sim.target[0]
+    wrong = next(KEYS[k] for k in sim.own_keys if k != target)
+    lived = len(push(env, wrong, 6.0, steps=3))
+    assert sim.target[0] == target and sim.trial_t[0] == lived + 1.0 / sim.dt
+    for _ in range(2):  # two more wrong presses use up the rest of the key's 3 s
+        lived += len(push(env, wrong, 0.0, steps=3))  # the key springs back
+        steps = push(env, wrong, 6.0, steps=3)
+        lived += len(steps)
+    *_, (_, _, terminated, truncated, info) = steps
+    assert lived < sim.trial_steps_max / 2  # timed out after 0.9 s of 3
+    assert truncated and not terminated and info["episode_metrics"]["success_rate"] == 0.0
+    with pytest.raises(EnvConfigError, match="needs retry_after_mistake"):
+        envs.make("typing", mistake_seconds=1.0)
+    with pytest.raises(EnvConfigError, match="mistake_seconds"):
+        envs.make("typing", retry_after_mistake=True, mistake_seconds=-1.0)
+
+
 def test_practice_can_rest_the_arm_between_keys_as_the_idle_hand_does():
     env = envs.make("typing", keys_per_episode=3, rest_between_keys=1.0)
     env.reset(seed=0)
