@@ -92,8 +92,8 @@ TYPING = TaskDeclaration(
         "beyond arm's reach)",
         "retry_after_mistake": "a wrong press leaves the trial on until the target key is "
         "pressed or times out (practice; phrases move on)",
-        "mistake_seconds": "with retry_after_mistake, each wrong press uses up this much of "
-        "the key's 3 s (s, practice)",
+        "mistake_seconds": "with `retry_after_mistake`, each wrong press uses up this much of "
+        "the key's 3 s, as correcting a typo costs a typist time (s, practice)",
         "desk": "the keyboard lies on a desk, its near edge the keyboard's, that the arm "
         "cannot pass beneath",
     },
