@@ -22,7 +22,7 @@ import numpy as np
 
 from envs.errors import EnvConfigError
 from envs.models.mirror import mirror_arm
-from envs.phrases import EVAL_PHRASES, levenshtein
+from envs.phrases import EVAL_PHRASES, N_EVAL, PHRASES, levenshtein
 from envs.tasks.base import VEL_STAGE, Advance, Marker, StepOutcome, TaskSim
 from envs.tasks.declarations import TYPING
 from envs.tasks.env import HCIEnv
@@ -85,6 +85,7 @@ class TypingSim(TaskSim):
         start_at_near_edge: bool = False,
         retry_after_mistake: bool = False,
         mistake_seconds: float = 0.0,
+        keys_by_frequency: bool = False,
         desk: bool = False,
         **kwargs: Any,
     ) -> None:
@@ -143,6 +144,7 @@ class TypingSim(TaskSim):
         self.mocap_pos = self.batch.bind("mocap_pos")
         self.space_sites = np.array([m.site("space_right").id, m.site("space_left").id])
         self._hands_setup()
+        self.own_key_p = _key_frequencies(self.own_keys) if keys_by_frequency else None
         if start_over_home_row or start_at_near_edge:  # the left arm takes the same angles
             self.start_qpos = self._posture_above_j(at_near_edge=start_at_near_edge)
 
@@ -269,6 +271,8 @@ class TypingSim(TaskSim):
             if self.trial_index[i] >= len(self.phrases[i]):
                 return  # the phrase is typed: update() ends the episode
             self.target[i] = KEYS.index(self.phrases[i][self.trial_index[i]])
+        elif self.own_key_p is not None:  # practice keys as often as phrases type them
+            self.target[i] = self.rngs[i].choice(self.own_keys, p=self.own_key_p)
         else:
             self.target[i] = self.own_keys[self.rngs[i].integers(len(self.own_keys))]
         self.active[i] = self.key_hand[self.target[i]]
@@ -388,6 +392,14 @@ class TypingSim(TaskSim):
 
     def markers(self, i: int) -> list[Marker]:
         return [Marker(self._target_point()[i] + [0, 0, 0.01], 0.008, (0.95, 0.55, 0.1, 0.8))]
+
+
+def _key_frequencies(keys: np.ndarray) -> np.ndarray:
+    """How often the training phrases (not the evaluation's) type each of `keys` (indices into
+    KEYS), as probabilities; a key they never type keeps one count, so it is still practised."""
+    text = "".join(PHRASES[N_EVAL:])
+    counts = np.array([max(text.count(KEYS[k]), 1) for k in keys], dtype=float)
+    return counts / counts.sum()
 
 
 def _check_options(
