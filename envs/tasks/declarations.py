@@ -94,8 +94,8 @@ TYPING = TaskDeclaration(
         "pressed or times out (practice; phrases move on)",
         "mistake_seconds": "with `retry_after_mistake`, each wrong press uses up this much of "
         "the key's 3 s, as correcting a typo costs a typist time (s, practice)",
-        "keys_by_frequency": "practice draws each key as often as phrases type it (the space "
-        "a third of the right hand's keys), not every key equally often",
+        "keys_by_frequency": "practice draws each key as often as two hands type it in phrases "
+        "(a left-hand key counts for its mirror image; the space a sixth), not equally often",
         "desk": "the keyboard lies on a desk, its near edge the keyboard's, that the arm "
         "cannot pass beneath",
     },

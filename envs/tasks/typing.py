@@ -144,7 +144,7 @@ class TypingSim(TaskSim):
         self.mocap_pos = self.batch.bind("mocap_pos")
         self.space_sites = np.array([m.site("space_right").id, m.site("space_left").id])
         self._hands_setup()
-        self.own_key_p = _key_frequencies(self.own_keys) if keys_by_frequency else None
+        self.own_key_p = self._key_frequencies() if keys_by_frequency else None
         if start_over_home_row or start_at_near_edge:  # the left arm takes the same angles
             self.start_qpos = self._posture_above_j(at_near_edge=start_at_near_edge)
 
@@ -225,6 +225,23 @@ class TypingSim(TaskSim):
             raise EnvConfigError(
                 f"typing: {option} on model {self.arm.name!r}: {exc}; leave the option off"
             ) from None
+
+    def _key_frequencies(self) -> np.ndarray:
+        """How often two hands type each of the right hand's keys in the training phrases (not
+        the evaluation's), as probabilities: a left-hand key counts for the right-hand key
+        nearest its mirror image, as the mirrored left hand types it with the right hand's
+        policy; a key never typed keeps one count, so it is still practised."""
+        text = "".join(PHRASES[N_EVAL:])
+        own = [KEYS[k] for k in self.own_keys]
+        mid = self.arm.midline_y
+        counts = dict.fromkeys(own, 1)
+        for key in KEYS:
+            x, y, _ = self.key_pos[key]
+            mirrored = (x, y) if key in counts else (x, 2 * mid - y)
+            nearest = min(own, key=lambda o: np.hypot(*np.subtract(self.key_pos[o][:2], mirrored)))
+            counts[nearest] += text.count(key)
+        p = np.array([counts[k] for k in own], dtype=float)
+        return p / p.sum()
 
     def observed_muscles(self) -> np.ndarray:
         """The right hand's muscles (the first half with two hands)."""
@@ -392,14 +409,6 @@ class TypingSim(TaskSim):
 
     def markers(self, i: int) -> list[Marker]:
         return [Marker(self._target_point()[i] + [0, 0, 0.01], 0.008, (0.95, 0.55, 0.1, 0.8))]
-
-
-def _key_frequencies(keys: np.ndarray) -> np.ndarray:
-    """How often the training phrases (not the evaluation's) type each of `keys` (indices into
-    KEYS), as probabilities; a key they never type keeps one count, so it is still practised."""
-    text = "".join(PHRASES[N_EVAL:])
-    counts = np.array([max(text.count(KEYS[k]), 1) for k in keys], dtype=float)
-    return counts / counts.sum()
 
 
 def _check_options(

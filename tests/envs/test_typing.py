@@ -228,7 +228,7 @@ def test_a_wrong_press_can_use_up_some_of_the_key_s_time_as_correcting_it_would(
         envs.make("typing", retry_after_mistake=True, mistake_seconds=-1.0)
 
 
-def test_practice_can_draw_keys_as_often_as_phrases_type_them():
+def test_practice_can_draw_keys_as_often_as_two_hands_type_them_in_phrases():
     uniform = envs.make("typing").sim
     frequent = envs.make("typing", keys_by_frequency=True).sim
     space = KEYS.index(" ")
@@ -242,7 +242,7 @@ def test_practice_can_draw_keys_as_often_as_phrases_type_them():
         return drawn.count(space) / len(drawn)
 
     assert abs(share_of_space(uniform) - 1 / len(uniform.own_keys)) < 0.03
-    assert 0.28 < share_of_space(frequent) < 0.38  # a third of the right hand's typing
+    assert 0.15 < share_of_space(frequent) < 0.21  # a sixth of two hands' typing
 
 
 def test_practice_can_rest_the_arm_between_keys_as_the_idle_hand_does():
