@@ -136,7 +136,8 @@ def finding_cell(
         sem = "" if line["sem"] is None else f" ± {line['sem']:.2f}"
         values.append(f"{name} {line['mean']:.2f}{sem}".strip())
     seeds = sorted({len(line["seeds"]) for line in chosen})
-    return f"{', '.join(values)} ({'-'.join(map(str, seeds))} seeds)"
+    noun = "seed" if seeds == [1] else "seeds"
+    return f"{', '.join(values)} ({'-'.join(map(str, seeds))} {noun})"
 
 
 def findings_table(lines: list[dict[str, Any]]) -> str:
