@@ -288,7 +288,7 @@ class TypingSim(TaskSim):
             if self.trial_index[i] >= len(self.phrases[i]):
                 return  # the phrase is typed: update() ends the episode
             self.target[i] = KEYS.index(self.phrases[i][self.trial_index[i]])
-        elif self.own_key_p is not None:  # practice keys as often as phrases type them
+        elif self.own_key_p is not None:  # practice keys as often as two hands type them
             self.target[i] = self.rngs[i].choice(self.own_keys, p=self.own_key_p)
         else:
             self.target[i] = self.own_keys[self.rngs[i].integers(len(self.own_keys))]
