@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import contextlib
 import sys
+import time
 from collections.abc import Iterator
 from typing import Any
 
@@ -25,7 +26,9 @@ from sweeper.study.store import counts, load_study, open_storage
 def sweep_progress() -> Iterator[driver.Progress]:
     """The sweep's live progress on stderr: a bar of trials done, those running, failed and
     pruned, and the driver's ETA (from the trials finished so far). The bar appears with the
-    first progress, so a sweep refused before it starts prints its error alone."""
+    first progress, so a sweep refused before it starts prints its error alone. Where stderr is
+    not a terminal (a log file of a sweep run with nohup), one timestamped line instead each
+    time those counts change."""
     from rich.progress import TextColumn
 
     states = "running {task.fields[running]}  failed {task.fields[failed]}  pruned "
@@ -34,12 +37,23 @@ def sweep_progress() -> Iterator[driver.Progress]:
         shown: list[Any] = []
 
         def show(p: dict[str, Any]) -> None:
+            eta = f"{p['eta_s'] / 60:.1f} min" if p["eta_s"] is not None else "?"
+            if not err.is_terminal:
+                now = (p["done"], p["done"] + p["left"], p["running"], p["failed"], p["pruned"])
+                if shown != [now]:
+                    shown[:] = [now]
+                    err.print(
+                        f"{time.strftime('%Y-%m-%d %H:%M:%S')} trials {now[0]}/{now[1]} done  "
+                        f"running {now[2]}  failed {now[3]}  pruned {now[4]}  ETA {eta}",
+                        highlight=False,
+                        soft_wrap=True,
+                    )
+                return
             if not shown:
                 bar = stack.enter_context(progress_bar("trials", "done", fields))
                 zero = {"running": 0, "failed": 0, "pruned": 0, "eta": "?"}
                 shown[:] = [bar, bar.add_task("sweep", total=None, **zero)]
             bar, task = shown
-            eta = f"{p['eta_s'] / 60:.1f} min" if p["eta_s"] is not None else "?"
             bar.update(
                 task,
                 completed=p["done"],

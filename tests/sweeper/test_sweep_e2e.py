@@ -45,6 +45,11 @@ def test_four_trial_sweep_and_results_match_the_store(tmp_path):
     path = write_spec(tmp_path, study="four")
     proc = run_cli("submit", path, "--storage", f"sqlite:///{db}", check=True)
     assert "4 complete" in proc.stdout
+    # stderr is a pipe here, as a nohup log is: progress comes as plain lines, one per change
+    progress = [line for line in proc.stderr.splitlines() if " trials " in line]
+    assert progress and "trials 4/4 done  running 0  failed 0" in progress[-1], proc.stderr
+    counts = [line.split(" trials ")[1].split("  ETA")[0] for line in progress]
+    assert len(counts) == len(set(counts)), proc.stderr
     study = load(db, "four")
     trials = study.get_trials()
     assert [t.state.name for t in trials] == ["COMPLETE"] * 4
