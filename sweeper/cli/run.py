@@ -34,14 +34,15 @@ def sweep_progress() -> Iterator[driver.Progress]:
     states = "running {task.fields[running]}  failed {task.fields[failed]}  pruned "
     fields = TextColumn(states + "{task.fields[pruned]}  ETA {task.fields[eta]}")
     with contextlib.ExitStack() as stack:
-        shown: list[Any] = []
+        shown: list[Any] = []  # the bar and its task, once the first progress came
+        last: list[tuple[int, ...]] = []  # the counts of the last plain line
 
         def show(p: dict[str, Any]) -> None:
             eta = f"{p['eta_s'] / 60:.1f} min" if p["eta_s"] is not None else "?"
             if not err.is_terminal:
                 now = (p["done"], p["done"] + p["left"], p["running"], p["failed"], p["pruned"])
-                if shown != [now]:
-                    shown[:] = [now]
+                if last != [now]:
+                    last[:] = [now]
                     err.print(
                         f"{time.strftime('%Y-%m-%d %H:%M:%S')} trials {now[0]}/{now[1]} done  "
                         f"running {now[2]}  failed {now[3]}  pruned {now[4]}  ETA {eta}",
