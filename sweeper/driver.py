@@ -35,6 +35,7 @@ from sweeper.study.store import (
     identify,
     load_study,
     open_storage,
+    retried,
     save_spec,
     use_sampler,
 )
@@ -88,6 +89,7 @@ class Driver:
         self.started = time.time()
         self.done_at_start = counts(study)["complete"]
         self.last_recovery = -math.inf
+        self.retried_at: tuple[tuple[int, int], int] = ((0, -1), 0)  # (fail, trials): retried
 
     def recover(self) -> int:
         """Fail and re-enqueue the trials whose heartbeat is older than --stale-after (a
@@ -149,9 +151,18 @@ class Driver:
         finally:
             self.lease.release(run.trial_id)
 
+    def retried(self, c: dict[str, int]) -> int:
+        """The study's FAIL trials that ran again (`c`: its counts), read again only when
+        its FAIL or trial count changed."""
+        now = (c["fail"], sum(c.values()))
+        if self.retried_at[0] != now:
+            self.retried_at = (now, retried(self.study, c["fail"]))
+        return self.retried_at[1]
+
     def _report(self, c: dict[str, int]) -> None:
         if not self.progress:
             return
+        again = self.retried(c)
         done_now = c["complete"] - self.done_at_start
         elapsed = time.time() - self.started
         left = self.policy.left(c)
@@ -160,7 +171,8 @@ class Driver:
             {
                 "done": c["complete"],
                 "running": len(self.in_flight),
-                "failed": c["fail"],
+                "failed": c["fail"] - again,
+                "retried": again,
                 "pruned": c["pruned"],
                 "left": left,
                 "eta_s": eta,
@@ -172,7 +184,8 @@ class Driver:
         return self.max_parallel or max(1, int(cpus // self.spec.resources.cpus))
 
     def run(self) -> dict[str, int]:
-        """Run the study to its end; Ctrl-C re-enqueues the running trials."""
+        """Run the study to its end; Ctrl-C re-enqueues the running trials. Returns the study's
+        trials by state and how many of its FAIL ones ran again (`retried`)."""
         if counts(self.study)["waiting"] or self.policy.proposes:
             warm_workers(self.parallel_limit(), self.spec.resources.cpus)
         self.lease.start()
@@ -224,7 +237,7 @@ class Driver:
             raise
         final = counts(self.study)
         self._report(final)
-        return final
+        return final | {"retried": self.retried(final)}
 
     def _stopped(self) -> bool:
         """Whether a trial reached the sweep's stop_at (no new trial starts then)."""

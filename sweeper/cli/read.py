@@ -26,6 +26,7 @@ from sweeper.study.store import (
     load_study,
     open_storage,
     redact,
+    retried,
     study_names,
     study_sizes,
     trial_by_number,
@@ -56,14 +57,17 @@ def studies(storage: str = StorageOpt) -> None:
 
 
 def status(study: str = typer.Argument(None), storage: str = StorageOpt) -> None:
-    """Progress of one study (or all): trials by state, best objective, its drivers (host,
-    pid, last heartbeat, trials held)."""
+    """Progress of one study (or all): trials by state (fail: failed for good; retried: earlier
+    attempts that ran again), best objective, its drivers (host, pid, last heartbeat, trials
+    held)."""
     try:
         store = open_storage(storage)
         names = [study] if study else study_names(store)
         for name in names:
             s, spec = load_study(name, store)
-            c = {k: v for k, v in counts(s).items() if v}
+            c = counts(s)
+            again = retried(s, c["fail"])
+            c = {k: v for k, v in (c | {"fail": c["fail"] - again, "retried": again}).items() if v}
             best = best_value(s)
             job = s.user_attrs.get(JOB_ATTR)
             console.print(

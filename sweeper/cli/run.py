@@ -24,14 +24,15 @@ from sweeper.study.store import counts, load_study, open_storage
 
 @contextlib.contextmanager
 def sweep_progress() -> Iterator[driver.Progress]:
-    """The sweep's live progress on stderr: a bar of trials done, those running, failed and
-    pruned, and the driver's ETA (from the trials finished so far). The bar appears with the
-    first progress, so a sweep refused before it starts prints its error alone. Where stderr is
-    not a terminal (a log file of a sweep run with nohup), one timestamped line instead each
-    time those counts change."""
+    """The sweep's live progress on stderr: a bar of trials done, those running, failed (for
+    good), retried (earlier attempts that ran again) and pruned, and the driver's ETA (from the
+    trials finished so far). The bar appears with the first progress, so a sweep refused before
+    it starts prints its error alone. Where stderr is not a terminal (a log file of a sweep run
+    with nohup), one timestamped line instead each time those counts change."""
     from rich.progress import TextColumn
 
-    states = "running {task.fields[running]}  failed {task.fields[failed]}  pruned "
+    states = "running {task.fields[running]}  failed {task.fields[failed]}  retried "
+    states += "{task.fields[retried]}  pruned "
     fields = TextColumn(states + "{task.fields[pruned]}  ETA {task.fields[eta]}")
     with contextlib.ExitStack() as stack:
         shown: list[Any] = []  # the bar and its task, once the first progress came
@@ -40,19 +41,21 @@ def sweep_progress() -> Iterator[driver.Progress]:
         def show(p: dict[str, Any]) -> None:
             eta = f"{p['eta_s'] / 60:.1f} min" if p["eta_s"] is not None else "?"
             if not err.is_terminal:
-                now = (p["done"], p["done"] + p["left"], p["running"], p["failed"], p["pruned"])
+                states = ("running", "failed", "retried", "pruned")
+                now = (p["done"], p["done"] + p["left"], *(p[k] for k in states))
                 if last != [now]:
                     last[:] = [now]
                     err.print(
                         f"{time.strftime('%Y-%m-%d %H:%M:%S')} trials {now[0]}/{now[1]} done  "
-                        f"running {now[2]}  failed {now[3]}  pruned {now[4]}  ETA {eta}",
+                        + "".join(f"{k} {n}  " for k, n in zip(states, now[2:]))
+                        + f"ETA {eta}",
                         highlight=False,
                         soft_wrap=True,
                     )
                 return
             if not shown:
                 bar = stack.enter_context(progress_bar("trials", "done", fields))
-                zero = {"running": 0, "failed": 0, "pruned": 0, "eta": "?"}
+                zero = {"running": 0, "failed": 0, "retried": 0, "pruned": 0, "eta": "?"}
                 shown[:] = [bar, bar.add_task("sweep", total=None, **zero)]
             bar, task = shown
             bar.update(
@@ -61,11 +64,20 @@ def sweep_progress() -> Iterator[driver.Progress]:
                 total=p["done"] + p["left"],
                 running=p["running"],
                 failed=p["failed"],
+                retried=p["retried"],
                 pruned=p["pruned"],
                 eta=eta,
             )
 
         yield show
+
+
+def outcome(final: dict[str, int]) -> str:
+    """A finished sweep's trials: complete, failed for good, and earlier attempts (interrupted,
+    taken over or failed) that ran again."""
+    again = final.get("retried", 0)
+    line = f"{final['complete']} complete, {final['fail'] - again} failed"
+    return line + (f" ({again} earlier attempts ran again)" if again else "")
 
 
 def validate(file: str) -> None:
@@ -166,7 +178,7 @@ def submit(
     except KeyboardInterrupt:
         err.print("interrupted: running trials were re-enqueued; `sweeper resume` continues")
         raise typer.Exit(130) from None
-    console.print(f"study {spec.study}: {final['complete']} complete, {final['fail']} failed")
+    console.print(f"study {spec.study}: {outcome(final)}", highlight=False)
 
 
 def resume(
@@ -189,7 +201,7 @@ def resume(
         fail(exc)
     except KeyboardInterrupt:
         raise typer.Exit(130) from None
-    console.print(f"study {study}: {final['complete']} complete, {final['fail']} failed")
+    console.print(f"study {study}: {outcome(final)}", highlight=False)
 
 
 def autotune(

@@ -59,6 +59,32 @@ def state_counts(storage: Storage, study_id: int) -> dict[str, int]:
         return {str(getattr(state, "name", state)): int(n) for state, n in rows}
 
 
+@transient_retry
+def retried_failures(storage: Storage, study_id: int) -> int:
+    """FAIL trials whose config and seed a later trial of the study has: attempts that ran
+    again (an interrupted or stale trial re-enqueued, one `resume` ran again), not failures
+    that stand (one read of two attrs per trial)."""
+    with storage.engine.connect() as conn:
+        rows = conn.execute(
+            text(
+                "SELECT t.number, t.state, c.value_json, s.value_json FROM trials t "
+                "JOIN trial_user_attributes c ON c.trial_id = t.trial_id "
+                "AND c.\"key\" = 'config_id' "
+                "JOIN trial_user_attributes s ON s.trial_id = t.trial_id AND s.\"key\" = 'seed' "
+                "WHERE t.study_id = :s"
+            ),
+            {"s": study_id},
+        ).all()
+    last: dict[Key, int] = {}
+    failed: list[tuple[Key, int]] = []
+    for number, state, c, s in rows:
+        key = (json.loads(c), int(json.loads(s)))
+        last[key] = max(last.get(key, number), number)
+        if getattr(state, "name", state) == "FAIL":
+            failed.append((key, number))
+    return sum(last[key] > number for key, number in failed)
+
+
 def known_keys(conn: Connection, study_id: int) -> set[Key]:
     """(config_id, seed) of the study's trials that are not FAIL (one read of two attrs)."""
     rows = conn.execute(
@@ -363,6 +389,7 @@ __all__ = [
     "start_heartbeat",
     "insert_waiting",
     "known_keys",
+    "retried_failures",
     "state_counts",
     "study_lock",
 ]

@@ -253,6 +253,15 @@ def counts(study: optuna.Study) -> dict[str, int]:
     return {s.name.lower(): found.get(s.name, 0) for s in TrialState}
 
 
+def retried(study: optuna.Study, fail: int | None = None) -> int:
+    """How many of the study's FAIL trials ran again under a later trial (interrupted, taken
+    over or resumed); `fail - retried` failed for good. No query when `fail`, the study's FAIL
+    count, is given as 0."""
+    if fail == 0:
+        return 0
+    return sql.retried_failures(storage_of(study), study_id(study))
+
+
 def best_value(study: optuna.Study) -> float | None:
     """The best objective so far (one indexed query, not a read of every trial)."""
     try:

@@ -13,7 +13,7 @@ import optuna
 import pytest
 
 from sweeper.study.store import open_storage
-from tests.conftest import PG, ROOT, SWEEPER, write_spec
+from tests.conftest import PG, ROOT, SWEEPER, run_cli, write_spec
 
 # starts Ray and trains: `make test-fast` leaves it out
 pytestmark = [pytest.mark.slow, pytest.mark.serial]
@@ -76,6 +76,9 @@ def test_random_kills_of_workers_and_driver(tmp_path, ray_cluster, pg_study):
         f"steps trained {trained} for a budget of {20 * STEPS}"
     )
     assert sum(kills.values()) >= 3
+    status = run_cli("status", pg_study, "--storage", PG, check=True).stdout
+    again = f", retried {len(failed)}" if failed else ""
+    assert f"complete 20{again}" in status and "fail" not in status  # none failed for good
     assert len(complete) == 20 and len(set(keys)) == 20  # every trial complete exactly once
     for t in complete:
         art = t.user_attrs["artifacts"]

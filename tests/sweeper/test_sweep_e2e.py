@@ -278,7 +278,8 @@ def test_resume_runs_again_a_trial_that_only_failed(tmp_path, ray_cluster):
         + f"objective: success_rate\ntask_kwargs: {{crash_log: {crashes}}}\n"
     )
     run_cli("submit", path, "--storage", storage, "--address", ray_cluster, check=True)
-    run_cli("resume", "refail", "--storage", storage, "--address", ray_cluster, check=True)
+    proc = run_cli("resume", "refail", "--storage", storage, "--address", ray_cluster, check=True)
+    assert "1 complete, 1 failed (1 earlier attempts ran again)" in proc.stdout
     trials = load(db, "refail").get_trials()
     by_bonus = {b: [t.state.name for t in trials if t.params["bonus_weight"] == b] for b in (0, 8)}
     assert by_bonus == {0: ["COMPLETE"], 8: ["FAIL", "FAIL"]}

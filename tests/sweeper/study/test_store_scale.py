@@ -19,6 +19,7 @@ from sweeper.study.store import (
     create_study,
     enqueue,
     open_storage,
+    retried,
     storage_of,
     study_id,
     trial_id,
@@ -54,6 +55,18 @@ def test_enqueue_twice_is_a_no_op_and_failed_trials_come_back(study):
         "fail": 1,
         "waiting": 6,
     }
+
+
+def test_retried_counts_the_failed_attempts_that_ran_again_not_those_that_stand(study):
+    grid = expand(study.spec)
+    enqueue(study, grid)
+    lease = Lease(study)
+    interrupted, broken = lease.claim(), lease.claim()
+    lease.give_up(interrupted.trial_id, "interrupted by the user; re-enqueued")
+    assert sql.finish(storage_of(study), broken.trial_id, "FAIL", None, {}, [])
+    assert counts(study)["fail"] == 2 and retried(study) == 1  # the broken one stands
+    assert enqueue(study, grid) == 1  # as resume does: the broken one runs again
+    assert retried(study) == 2 and retried(study, 0) == 0  # no FAIL trials given: no query
 
 
 def test_a_trial_is_claimed_once_and_finished_only_while_running(study):
