@@ -37,6 +37,7 @@ from sweeper.study.store import (
     open_storage,
     retried,
     save_spec,
+    split_failures,
     use_sampler,
 )
 from sweeper.tasks import (
@@ -151,18 +152,19 @@ class Driver:
         finally:
             self.lease.release(run.trial_id)
 
-    def retried(self, c: dict[str, int]) -> int:
-        """The study's FAIL trials that ran again (`c`: its counts), read again only when
-        its FAIL or trial count changed."""
+    def split(self, c: dict[str, int]) -> dict[str, int]:
+        """The study's counts `c` with its FAIL trials split into failed for good and
+        `retried`; those that ran again are read again only when the FAIL or trial count
+        changed."""
         now = (c["fail"], sum(c.values()))
         if self.retried_at[0] != now:
             self.retried_at = (now, retried(self.study, c["fail"]))
-        return self.retried_at[1]
+        return split_failures(c, self.retried_at[1])
 
     def _report(self, c: dict[str, int]) -> None:
         if not self.progress:
             return
-        again = self.retried(c)
+        s = self.split(c)
         done_now = c["complete"] - self.done_at_start
         elapsed = time.time() - self.started
         left = self.policy.left(c)
@@ -171,8 +173,8 @@ class Driver:
             {
                 "done": c["complete"],
                 "running": len(self.in_flight),
-                "failed": c["fail"] - again,
-                "retried": again,
+                "failed": s["fail"],
+                "retried": s["retried"],
                 "pruned": c["pruned"],
                 "left": left,
                 "eta_s": eta,
@@ -185,7 +187,7 @@ class Driver:
 
     def run(self) -> dict[str, int]:
         """Run the study to its end; Ctrl-C re-enqueues the running trials. Returns the study's
-        trials by state and how many of its FAIL ones ran again (`retried`)."""
+        trials by state, `fail` those that failed for good and `retried` those that ran again."""
         if counts(self.study)["waiting"] or self.policy.proposes:
             warm_workers(self.parallel_limit(), self.spec.resources.cpus)
         self.lease.start()
@@ -237,7 +239,7 @@ class Driver:
             raise
         final = counts(self.study)
         self._report(final)
-        return final | {"retried": self.retried(final)}
+        return self.split(final)
 
     def _stopped(self) -> bool:
         """Whether a trial reached the sweep's stop_at (no new trial starts then)."""

@@ -27,6 +27,7 @@ from sweeper.study.store import (
     open_storage,
     redact,
     retried,
+    split_failures,
     study_names,
     study_sizes,
     trial_by_number,
@@ -66,8 +67,7 @@ def status(study: str = typer.Argument(None), storage: str = StorageOpt) -> None
         for name in names:
             s, spec = load_study(name, store)
             c = counts(s)
-            again = retried(s, c["fail"])
-            c = {k: v for k, v in (c | {"fail": c["fail"] - again, "retried": again}).items() if v}
+            c = {k: v for k, v in split_failures(c, retried(s, c["fail"])).items() if v}
             best = best_value(s)
             job = s.user_attrs.get(JOB_ATTR)
             console.print(

@@ -76,7 +76,7 @@ def outcome(final: dict[str, int]) -> str:
     """A finished sweep's trials: complete, failed for good, and earlier attempts (interrupted,
     taken over or failed) that ran again."""
     again = final.get("retried", 0)
-    line = f"{final['complete']} complete, {final['fail'] - again} failed"
+    line = f"{final['complete']} complete, {final['fail']} failed"
     return line + (f" ({again} earlier attempts ran again)" if again else "")
 
 

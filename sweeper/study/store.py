@@ -255,11 +255,17 @@ def counts(study: optuna.Study) -> dict[str, int]:
 
 def retried(study: optuna.Study, fail: int | None = None) -> int:
     """How many of the study's FAIL trials ran again under a later trial (interrupted, taken
-    over or resumed); `fail - retried` failed for good. No query when `fail`, the study's FAIL
-    count, is given as 0."""
+    over or resumed); the others failed for good (`split_failures`). No query when `fail`, the
+    study's FAIL count, is given as 0."""
     if fail == 0:
         return 0
     return sql.retried_failures(storage_of(study), study_id(study))
+
+
+def split_failures(c: dict[str, int], again: int) -> dict[str, int]:
+    """The study's counts `c` with its FAIL trials split: `retried` the `again` of them that
+    ran again under a later trial, `fail` the others, which failed for good."""
+    return c | {"fail": c["fail"] - again, "retried": again}
 
 
 def best_value(study: optuna.Study) -> float | None:

@@ -20,6 +20,7 @@ from sweeper.study.store import (
     enqueue,
     open_storage,
     retried,
+    split_failures,
     storage_of,
     study_id,
     trial_id,
@@ -65,6 +66,8 @@ def test_retried_counts_the_failed_attempts_that_ran_again_not_those_that_stand(
     lease.give_up(interrupted.trial_id, "interrupted by the user; re-enqueued")
     assert sql.finish(storage_of(study), broken.trial_id, "FAIL", None, {}, [])
     assert counts(study)["fail"] == 2 and retried(study) == 1  # the broken one stands
+    split = split_failures(counts(study), retried(study))
+    assert (split["fail"], split["retried"], split["waiting"]) == (1, 1, 5)  # one re-enqueued
     assert enqueue(study, grid) == 1  # as resume does: the broken one runs again
     assert retried(study) == 2 and retried(study, 0) == 0  # no FAIL trials given: no query
 
