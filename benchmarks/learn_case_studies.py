@@ -170,6 +170,23 @@ def resumable_training(
     return model, progress
 
 
+def training_envs(task: str, arm: str, reward: dict, seed: int, task_kwargs: dict) -> tuple:
+    """The reward (exponential distance, `reward` over it) and the model's batched training
+    simulations of a task, on one torch thread (seeds run one per core)."""
+    import torch
+
+    from envs.model_declarations import declared_n_envs
+    from envs.rewards import RewardConfig
+    from envs.vector import BatchedVecEnv
+
+    torch.set_num_threads(1)
+    config = RewardConfig(distance_kind="exponential", **reward)
+    venv = BatchedVecEnv(
+        task, declared_n_envs(arm), model=arm, reward=config, seed=seed * 1000, **task_kwargs
+    )
+    return config, venv
+
+
 def learn_typing(
     arm: str,
     reward: dict,
@@ -180,24 +197,10 @@ def learn_typing(
     options: dict,
     state: Path,
 ) -> dict:
-    import torch
-
-    from envs.model_declarations import declared_n_envs
     from envs.phrases import EVAL_PHRASES
-    from envs.rewards import RewardConfig
-    from envs.vector import BatchedVecEnv
     from sweeper.trial import model_defaults
 
-    torch.set_num_threads(1)
-    config = RewardConfig(distance_kind="exponential", **reward)
-    venv = BatchedVecEnv(
-        "typing",
-        declared_n_envs(arm),
-        model=arm,
-        reward=config,
-        seed=seed * 1000,
-        **practice_options(options),
-    )
+    _, venv = training_envs("typing", arm, reward, seed, practice_options(options))
 
     def evaluate(model) -> list:
         cer, typed = typing_cer(model, EVAL_PHRASES, arm=arm, **options)
@@ -244,25 +247,11 @@ def learn_remote_control(
     hyper: dict,
     state: Path,
 ) -> dict:
-    import torch
-
     import envs
     from envs.evaluation import evaluate as evaluate_policy
-    from envs.model_declarations import declared_n_envs
-    from envs.rewards import RewardConfig
-    from envs.vector import BatchedVecEnv
     from sweeper.trial import model_defaults
 
-    torch.set_num_threads(1)
-    config = RewardConfig(distance_kind="exponential", **reward)
-    venv = BatchedVecEnv(
-        "remote_control",
-        declared_n_envs(arm),
-        model=arm,
-        reward=config,
-        seed=seed * 1000,
-        **task_kwargs,
-    )
+    config, venv = training_envs("remote_control", arm, reward, seed, task_kwargs)
     eval_env = envs.make("remote_control", model=arm, reward=config, **task_kwargs)
 
     def evaluate(model) -> list:
