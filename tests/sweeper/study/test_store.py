@@ -203,6 +203,7 @@ def test_three_drivers_preparing_one_fresh_study_at_once_enqueue_each_trial_once
 
 
 @pytest.mark.slow
+@pytest.mark.serial  # it terminates every sweeper connection to the database, other tests' too
 def test_sweep_survives_dropped_database_connections(tmp_path, ray_cluster, pg_study):
     """A thread keeps terminating the sweeper's PostgreSQL connections while the sweep runs."""
     killer = optuna.storages.RDBStorage(PG).engine
