@@ -76,7 +76,7 @@ def presses(path: str, spec, episodes: int) -> list[dict]:
             # the trial's state before the step: a press ends the trial and may switch hands
             before, target = len(sim.typed[0]), int(sim.target[0])
             tip_now = sim.ee_xpos  # a view of the typing hand's fingertip, kept across a switch
-            tip0, asked = tip_now[0].copy(), sim._target_point()[0].copy()
+            tip0, asked = tip_now[0].copy(), sim.target_point()[0].copy()
             reached = bool(sim.trial_reached[0])
             action, _ = model.predict(obs, deterministic=True)
             obs, _, terminated, truncated, _ = env.step(action)

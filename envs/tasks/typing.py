@@ -297,7 +297,9 @@ class TypingSim(TaskSim):
             self.hand = self.hand_list[self.active[i]]
             self.observe(self.hand.proprioception)
 
-    def _target_point(self) -> np.ndarray:
+    def target_point(self) -> np.ndarray:
+        """Each simulation's point to press: the target key's top, or for the space bar its side
+        of the hand that types it."""
         sites = self.key_top[self.target]
         sites = np.where(self.target == SPACE_INDEX, self.space_sites[self.active], sites)
         return self.site_xpos[np.arange(self.n), sites]
@@ -313,7 +315,7 @@ class TypingSim(TaskSim):
         others[idx, self.target] = 0.0
         if self.hands == 2:  # the idle hand's resting key is not the active hand's concern
             others *= self._nearer_to_active_hand()
-        to_target = self._target_point() - self.ee_xpos
+        to_target = self.target_point() - self.ee_xpos
         np.multiply(to_target, self.hand.offset_scale, out=offset)
         target_key[:] = depth[idx, self.target]
         other_keys[:] = others.max(axis=1)
@@ -337,7 +339,7 @@ class TypingSim(TaskSim):
         return (near_active <= near_idle)[None, :]
 
     def update(self, tip: np.ndarray, sensors: np.ndarray | None) -> StepOutcome:
-        target = self._target_point()
+        target = self.target_point()
         d = row_norm(tip - target)
         depth = self._depths() * self.travel
         pressed = depth >= self.activation
@@ -408,7 +410,7 @@ class TypingSim(TaskSim):
         }
 
     def markers(self, i: int) -> list[Marker]:
-        return [Marker(self._target_point()[i] + [0, 0, 0.01], 0.008, (0.95, 0.55, 0.1, 0.8))]
+        return [Marker(self.target_point()[i] + [0, 0, 0.01], 0.008, (0.95, 0.55, 0.1, 0.8))]
 
 
 def _check_options(
