@@ -26,9 +26,8 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import numpy as np
 from stable_baselines3 import PPO
 
-from envs.rewards import RewardConfig
 from envs.tasks.keyboard import KEYS
-from sweeper.expand import expand
+from sweeper.preflight import first_reward
 from sweeper.spec import load_spec
 from sweeper.trial import make_env
 
@@ -66,7 +65,7 @@ def press_record(
 def presses(path: str, spec, episodes: int) -> list[dict]:
     """Every press of `episodes` evaluation episodes of the policy at `path`."""
     model = PPO.load(path, device="cpu")
-    env = make_env(spec, RewardConfig.from_dict(expand(spec)[0].reward), evaluation=True)
+    env = make_env(spec, first_reward(spec), evaluation=True)
     sim = env.unwrapped.sim
     records = []
     for episode in range(episodes):
